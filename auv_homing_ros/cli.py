@@ -1,0 +1,54 @@
+"""The ``auv-homing`` command: simulate, SIL, MCAP tools, Monte Carlo and benchmarks.
+
+Errors caused by the input (:class:`~auv_homing_ros.errors.AuvHomingError`) are printed as one line
+``auv-homing: error: ...`` and exit with status 2; no traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+from auv_homing_ros import __version__
+from auv_homing_ros.commands import COMMAND_MODULES
+from auv_homing_ros.errors import AuvHomingError
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every available sub-command registered."""
+    parser = argparse.ArgumentParser(
+        prog="auv-homing",
+        description="Sensor-based AUV homing onto an acoustic pinger: simulation, SIL, logs, benchmarks.",
+    )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for name in COMMAND_MODULES:
+        try:
+            module = importlib.import_module(f"auv_homing_ros.commands.{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name == f"auv_homing_ros.commands.{name}":
+                continue  # command not shipped in this build
+            raise
+        module.register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``auv-homing``; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        code = args.func(args)
+    except AuvHomingError as exc:
+        print(f"auv-homing: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("auv-homing: interrupted", file=sys.stderr)
+        return 130
+    return int(code or 0)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

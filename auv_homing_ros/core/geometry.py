@@ -1,0 +1,158 @@
+"""Rotations and the skew-symmetric matrix, in the paper's conventions.
+
+Frames (paper, Section II): the inertial frame {I} is NED-like (x north, y east, z down, depth
+positive); the body frame {B} is FRD (x forward, y starboard, z down), origin at the centre of mass.
+``R`` is ``{}^I R``, the rotation from {B} to {I}, so that ``p_dot = R v`` (eq. 1) and
+``R_dot = R S(omega)``.
+
+Quaternions are Hamilton, scalar first ``[w, x, y, z]``, and represent the same rotation ``R``.
+Euler angles are the ZYX convention of Fossen (``R = Rz(yaw) Ry(pitch) Rx(roll)``), in radians.
+
+All functions are compiled with numba (``njit``) because the simulator and the control law call
+them on every step; they are written for 3-vectors and 3x3 matrices and read like the algebra.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = [
+    "cross",
+    "matvec",
+    "quat_derivative",
+    "quat_from_rot",
+    "quat_multiply",
+    "quat_normalize",
+    "rot_from_quat",
+    "rot_from_rpy",
+    "rpy_from_rot",
+    "skew",
+]
+
+
+@njit(cache=True, error_model="numpy")
+def skew(x: np.ndarray) -> np.ndarray:
+    """S(x): the 3x3 skew-symmetric matrix with S(x) y = x × y (paper, Section II)."""
+    return np.array(
+        [
+            [0.0, -x[2], x[1]],
+            [x[2], 0.0, -x[0]],
+            [-x[1], x[0], 0.0],
+        ]
+    )
+
+
+@njit(cache=True, error_model="numpy")
+def cross(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """x × y = S(x) y, written out (the hot paths use this instead of building S(x))."""
+    return np.array([x[1] * y[2] - x[2] * y[1], x[2] * y[0] - x[0] * y[2], x[0] * y[1] - x[1] * y[0]])
+
+
+@njit(cache=True, error_model="numpy")
+def matvec(A: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """A x for a small dense matrix: a plain loop, cheaper than a BLAS call at these sizes."""
+    rows, cols = A.shape
+    out = np.zeros(rows)
+    for i in range(rows):
+        acc = 0.0
+        for j in range(cols):
+            acc += A[i, j] * x[j]
+        out[i] = acc
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def rot_from_quat(q: np.ndarray) -> np.ndarray:
+    """Rotation matrix {B}→{I} of the unit quaternion ``q = [w, x, y, z]``."""
+    w, x, y, z = q[0], q[1], q[2], q[3]
+    return np.array(
+        [
+            [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y)],
+            [2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x)],
+            [2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)],
+        ]
+    )
+
+
+@njit(cache=True, error_model="numpy")
+def quat_from_rot(R: np.ndarray) -> np.ndarray:
+    """Unit quaternion ``[w, x, y, z]`` (w ≥ 0) of the rotation matrix ``R`` (Shepperd's method)."""
+    tr = R[0, 0] + R[1, 1] + R[2, 2]
+    q = np.empty(4)
+    if tr > 0.0:
+        s = 2.0 * np.sqrt(tr + 1.0)
+        q[0] = 0.25 * s
+        q[1] = (R[2, 1] - R[1, 2]) / s
+        q[2] = (R[0, 2] - R[2, 0]) / s
+        q[3] = (R[1, 0] - R[0, 1]) / s
+    elif R[0, 0] > R[1, 1] and R[0, 0] > R[2, 2]:
+        s = 2.0 * np.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
+        q[0] = (R[2, 1] - R[1, 2]) / s
+        q[1] = 0.25 * s
+        q[2] = (R[0, 1] + R[1, 0]) / s
+        q[3] = (R[0, 2] + R[2, 0]) / s
+    elif R[1, 1] > R[2, 2]:
+        s = 2.0 * np.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2])
+        q[0] = (R[0, 2] - R[2, 0]) / s
+        q[1] = (R[0, 1] + R[1, 0]) / s
+        q[2] = 0.25 * s
+        q[3] = (R[1, 2] + R[2, 1]) / s
+    else:
+        s = 2.0 * np.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
+        q[0] = (R[1, 0] - R[0, 1]) / s
+        q[1] = (R[0, 2] + R[2, 0]) / s
+        q[2] = (R[1, 2] + R[2, 1]) / s
+        q[3] = 0.25 * s
+    if q[0] < 0.0:
+        q = -q
+    return q / np.sqrt(np.sum(q * q))
+
+
+@njit(cache=True, error_model="numpy")
+def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product ``a ⊗ b`` of two quaternions ``[w, x, y, z]``."""
+    return np.array(
+        [
+            a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
+            a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
+            a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
+            a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0],
+        ]
+    )
+
+
+@njit(cache=True, error_model="numpy")
+def quat_derivative(q: np.ndarray, omega: np.ndarray) -> np.ndarray:
+    """q̇ = ½ q ⊗ [0, ω], the quaternion form of Ṙ = R S(ω) (eq. 1); ω in rad/s, body frame."""
+    return 0.5 * quat_multiply(q, np.array([0.0, omega[0], omega[1], omega[2]]))
+
+
+@njit(cache=True, error_model="numpy")
+def quat_normalize(q: np.ndarray) -> np.ndarray:
+    """``q / |q|``."""
+    return q / np.sqrt(np.sum(q * q))
+
+
+@njit(cache=True, error_model="numpy")
+def rot_from_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """R = Rz(yaw) Ry(pitch) Rx(roll), {B}→{I}, angles in rad (Fossen's Rzyx)."""
+    cr, sr = np.cos(roll), np.sin(roll)
+    cp, sp = np.cos(pitch), np.sin(pitch)
+    cy, sy = np.cos(yaw), np.sin(yaw)
+    return np.array(
+        [
+            [cy * cp, -sy * cr + cy * sp * sr, sy * sr + cy * cr * sp],
+            [sy * cp, cy * cr + sr * sp * sy, -cy * sr + sp * sy * cr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+
+
+@njit(cache=True, error_model="numpy")
+def rpy_from_rot(R: np.ndarray) -> np.ndarray:
+    """ZYX Euler angles ``[roll, pitch, yaw]`` in rad of ``R`` (inverse of :func:`rot_from_rpy`)."""
+    pitch = -np.arcsin(min(1.0, max(-1.0, R[2, 0])))
+    roll = np.arctan2(R[2, 1], R[2, 2])
+    yaw = np.arctan2(R[1, 0], R[0, 0])
+    return np.array([roll, pitch, yaw])

@@ -1,0 +1,240 @@
+"""Closed-loop simulation: the plant of eq. (10), sampled sensors, the homing law, a fixed-step RK4.
+
+The plant state ``x`` (13,) is ``[p (3, {I} NED, m), q (4, unit quaternion {B}→{I}), v_r (3, body
+FRD, m/s, through the water), ω (3, body, rad/s)]``. The current ``v_c_I`` is constant in {I}, so
+``ṗ = R v_r + v_c_I`` and the velocity over ground in the body frame is ``v = v_r + Rᵀ v_c_I``.
+
+Sensors are sampled at their own rates and held (zero-order hold) between samples:
+
+- AHRS (attitude and ω) every ``ahrs_every`` steps; the law is evaluated on every AHRS sample, as the
+  controller node does, and its command is held until the next one;
+- DVL (``v`` and ``v_r``) every ``dvl_every`` steps;
+- USBL every ``ping_every`` steps: spherical-wave arrival times from the true geometry
+  (:func:`~auv_homing_ros.core.usbl.arrival_times`, *not* the controller's plane-wave model), plus
+  Gaussian timing noise per hydrophone, quantization, and a ping-dropout probability. A dropped ping
+  leaves the previous TDOA held.
+
+The integrator is classical RK4 with the input held over the step; the quaternion is renormalised
+after every step so ``R`` stays a rotation. Random numbers come from numba's generator, seeded per
+run from ``scenario.seed``.
+
+The run stops when the USBL array centre (the point the law steers onto the pinger) is within the
+arrival radius of the pinger, or at the time limit.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from auv_homing_ros.core.control import ControlGains, homing_law
+from auv_homing_ros.core.geometry import matvec, quat_derivative, quat_normalize, rot_from_quat, rpy_from_rot
+from auv_homing_ros.core.usbl import UsblModel, arrival_times, tdoa_from_arrivals
+from auv_homing_ros.core.vehicle import VehicleParams, vehicle_accelerations
+
+__all__ = ["LOG_FIELDS", "SimSettings", "SimTruth", "plant_derivative", "rk4_step", "run_closed_loop"]
+
+
+class SimTruth(NamedTuple):
+    """The world the simulator knows and the controller does not."""
+
+    pinger: np.ndarray
+    """Pinger position in {I} (NED) [m]."""
+    v_c_I: np.ndarray
+    """Ocean current, constant, in {I} (NED) [m/s]."""
+    receivers: np.ndarray
+    """(N, 3) true receiver positions, body frame, about the array centre [m]."""
+    offset: np.ndarray
+    """(3,) array centre relative to the centre of mass, body frame [m]."""
+    pairs: np.ndarray
+    """(M, 2) receiver pairs in the paper's order."""
+    sound_speed: float
+    """True speed of sound [m/s]."""
+
+
+class SimSettings(NamedTuple):
+    """Numerical and sensor settings of one run (all times in seconds)."""
+
+    dt: float
+    """Integration step [s]."""
+    n_steps: int
+    """Time limit in steps."""
+    ahrs_every: int
+    """AHRS period (and control period) in steps."""
+    dvl_every: int
+    """DVL period in steps."""
+    ping_every: int
+    """USBL ping period in steps."""
+    toa_noise_std: float
+    """Per-hydrophone timing noise, standard deviation [s]."""
+    toa_quantization: float
+    """Timing quantization step [s] (0: none)."""
+    ping_dropout: float
+    """Probability that a ping is lost [0, 1)."""
+    dvl_noise_std: float
+    """DVL noise per axis, standard deviation [m/s]."""
+    gyro_noise_std: float
+    """AHRS rate noise per axis, standard deviation [rad/s]."""
+    arrival_radius: float
+    """Stop when the array centre is this close to the pinger [m]."""
+    log_every: int
+    """Log decimation in steps."""
+    saturate: bool
+    """Clip the command to the vehicle's actuator limits."""
+    seed: int
+    """Seed of the run's random numbers."""
+
+
+#: Columns of the log matrix returned by :func:`run_closed_loop`, in order.
+LOG_FIELDS: tuple[str, ...] = (
+    "t",
+    "x", "y", "z",
+    "qw", "qx", "qy", "qz",
+    "roll", "pitch", "yaw",
+    "u", "v", "w",
+    "u_r", "v_r", "w_r",
+    "p", "q", "r",
+    "tau_u", "tau_q", "tau_r",
+    "z2", "z3_q", "z3_r",
+    "V1", "V3",
+    "range",
+)  # fmt: skip
+
+
+@njit(cache=True, error_model="numpy")
+def plant_derivative(x: np.ndarray, tau: np.ndarray, v_c_I: np.ndarray, veh: VehicleParams) -> np.ndarray:
+    """ẋ for ``x = [p, q, v_r, ω]``: eq. (1) kinematics with the current, eq. (10) dynamics."""
+    R = rot_from_quat(x[3:7])
+    out = np.empty(13)
+    for a in range(3):  # ṗ = R v_r + v_c_I
+        out[a] = R[a, 0] * x[7] + R[a, 1] * x[8] + R[a, 2] * x[9] + v_c_I[a]
+    out[3:7] = quat_derivative(x[3:7], x[10:13])
+    out[7:13] = vehicle_accelerations(x[7:10], x[10:13], R, tau, veh)
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def rk4_step(x: np.ndarray, tau: np.ndarray, dt: float, v_c_I: np.ndarray, veh: VehicleParams) -> np.ndarray:
+    """One classical Runge–Kutta step of :func:`plant_derivative` with ``tau`` held; q renormalised."""
+    k1 = plant_derivative(x, tau, v_c_I, veh)
+    k2 = plant_derivative(x + 0.5 * dt * k1, tau, v_c_I, veh)
+    k3 = plant_derivative(x + 0.5 * dt * k2, tau, v_c_I, veh)
+    k4 = plant_derivative(x + dt * k3, tau, v_c_I, veh)
+    out = x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    out[3:7] = quat_normalize(out[3:7])
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def array_centre(x: np.ndarray, offset: np.ndarray) -> np.ndarray:
+    """Position of the USBL array centre in {I} [m]: p + R offset."""
+    return x[0:3] + rot_from_quat(x[3:7]) @ offset
+
+
+@njit(cache=True, error_model="numpy")
+def measure_tdoa(x: np.ndarray, truth: SimTruth, noise_std: float, quantization: float) -> np.ndarray:
+    """One ping: spherical-wave arrivals at the true pose, timing noise and quantization → Δ [s]."""
+    t = arrival_times(truth.receivers, truth.offset, x[0:3], rot_from_quat(x[3:7]), truth.pinger, truth.sound_speed)
+    if noise_std > 0.0:
+        t = t + noise_std * np.random.standard_normal(t.shape[0])
+    if quantization > 0.0:
+        t = np.round(t / quantization) * quantization
+    return tdoa_from_arrivals(t, truth.pairs)
+
+
+@njit(cache=True, error_model="numpy")
+def run_closed_loop(
+    x0: np.ndarray,
+    truth: SimTruth,
+    usbl: UsblModel,
+    veh: VehicleParams,
+    gains: ControlGains,
+    cfg: SimSettings,
+) -> tuple[np.ndarray, np.ndarray, int, bool, float, float, float, float]:
+    """Simulate one homing run from ``x0``.
+
+    Returns ``(log, z1_log, n_logged, arrived, t_arrival, cpa, t_cpa, path_length)``: ``log`` has the
+    columns :data:`LOG_FIELDS` (first ``n_logged`` rows valid), ``z1_log`` the matching z1 rows;
+    ``cpa`` the closest approach of the array centre to the pinger [m] at ``t_cpa`` [s];
+    ``path_length`` of the centre of mass over ground [m]; ``t_arrival`` is NaN if not arrived.
+    """
+    np.random.seed(cfg.seed)
+    m = truth.pairs.shape[0]
+    n_log = cfg.n_steps // cfg.log_every + 2
+    log = np.full((n_log, len(LOG_FIELDS)), np.nan)
+    z1_log = np.full((n_log, m), np.nan)
+
+    x = x0.copy()
+    tau = np.zeros(3)
+    tdoa = measure_tdoa(x, truth, cfg.toa_noise_std, cfg.toa_quantization)
+    v_meas = np.zeros(3)
+    v_r_meas = np.zeros(3)
+    omega_meas = np.zeros(3)
+    R_meas = np.eye(3)
+    z1 = np.zeros(m)
+    z2 = 0.0
+    z3 = np.zeros(2)
+    V1 = 0.0
+    V3 = 0.0
+
+    cpa = np.inf
+    t_cpa = 0.0
+    t_arrival = np.nan
+    arrived = False
+    path = 0.0
+    n_logged = 0
+    for k in range(cfg.n_steps + 1):
+        t = k * cfg.dt
+        R_true = rot_from_quat(x[3:7])
+        # Sensors (zero-order hold between samples).
+        if k % cfg.dvl_every == 0:
+            v_r_meas = x[7:10].copy()
+            v_meas = x[7:10] + matvec(R_true.T, truth.v_c_I)
+            if cfg.dvl_noise_std > 0.0:
+                v_r_meas += cfg.dvl_noise_std * np.random.standard_normal(3)
+                v_meas += cfg.dvl_noise_std * np.random.standard_normal(3)
+        if k % cfg.ping_every == 0 and k > 0 and (cfg.ping_dropout == 0.0 or np.random.random() >= cfg.ping_dropout):
+            tdoa = measure_tdoa(x, truth, cfg.toa_noise_std, cfg.toa_quantization)
+        if k % cfg.ahrs_every == 0:
+            R_meas = R_true
+            omega_meas = x[10:13].copy()
+            if cfg.gyro_noise_std > 0.0:
+                omega_meas += cfg.gyro_noise_std * np.random.standard_normal(3)
+            tau, z1, z2, z3, V1, V3, _, _, _ = homing_law(tdoa, v_meas, v_r_meas, omega_meas, R_meas, usbl, veh, gains)
+            if cfg.saturate:
+                tau = np.minimum(np.maximum(tau, -veh.limits), veh.limits)
+
+        centre = array_centre(x, truth.offset)
+        rng = np.sqrt(np.sum((truth.pinger - centre) ** 2))
+        if rng < cpa:
+            cpa = rng
+            t_cpa = t
+        if k % cfg.log_every == 0 or rng < cfg.arrival_radius or k == cfg.n_steps:
+            row = log[n_logged]
+            row[0] = t
+            row[1:4] = x[0:3]
+            row[4:8] = x[3:7]
+            row[8:11] = rpy_from_rot(R_true)
+            row[11:14] = x[7:10] + R_true.T @ truth.v_c_I
+            row[14:17] = x[7:10]
+            row[17:20] = x[10:13]
+            row[20:23] = tau
+            row[23] = z2
+            row[24:26] = z3
+            row[26] = V1
+            row[27] = V3
+            row[28] = rng
+            z1_log[n_logged] = z1
+            n_logged += 1
+        if rng < cfg.arrival_radius:
+            arrived = True
+            t_arrival = t
+            break
+        if k == cfg.n_steps:
+            break
+        x_next = rk4_step(x, tau, cfg.dt, truth.v_c_I, veh)
+        path += np.sqrt(np.sum((x_next[0:3] - x[0:3]) ** 2))
+        x = x_next
+    return log, z1_log, n_logged, arrived, t_arrival, cpa, t_cpa, path

@@ -1,0 +1,205 @@
+"""The vehicle model: dynamics of the paper's eq. (2) and, with a constant current, eq. (10).
+
+State (body frame FRD, SI units): ``v_r`` velocity through the water [m/s], ``omega = [p, q, r]``
+angular velocity [rad/s], attitude ``R`` ({B}→{I}). With a current ``v_c`` constant in {I}, the
+velocity over ground is ``v = v_r + v_c`` (``v_c`` expressed in {B}); with no current ``v = v_r``
+and eq. (10) is eq. (2).
+
+Eq. (10)::
+
+    M v̇_r = −S(ω) M v_r − D_v(v_r) v_r − g_v(R) + b_v τ_u
+    J ω̇   = −S(v_r) M v_r − S(ω) J ω − D_ω(ω) ω − g_ω(R) + B_ω [τ_q, τ_r]ᵀ
+
+with ``D_v(v) = diag(X_u + X_|u|u |u|, …)``, ``D_ω(ω) = diag(K_p + K_|p|p |p|, …)``,
+``g_v(R) = Rᵀ [0, 0, W − B]ᵀ`` and ``g_ω(R) = S(r_B) Rᵀ [0, 0, B]ᵀ``. The paper's (10) drops g_v
+because it assumes W = B; it is kept here (it is zero then) so a non-neutral vehicle can be studied.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+import yaml
+from numba import njit
+
+from auv_homing_ros.core.geometry import cross
+from auv_homing_ros.errors import ConfigError
+
+__all__ = [
+    "VehicleParams",
+    "damping",
+    "g_omega",
+    "g_v",
+    "load_vehicle",
+    "vehicle_accelerations",
+]
+
+
+class VehicleParams(NamedTuple):
+    """Rigid-body, damping and hydrostatic parameters of eq. (2)/(10). Arrays are float64 (3,).
+
+    ``limits`` holds the actuator saturation ``[τ_u_max (N), τ_q_max (N·m), τ_r_max (N·m)]``; ``inf``
+    means unlimited (the paper's assumption).
+    """
+
+    M: np.ndarray
+    """diag{m_u, m_v, m_w}: mass including added mass [kg]."""
+    J: np.ndarray
+    """diag{J_xx, J_yy, J_zz}: inertia including added inertia [kg·m²]."""
+    D_lin: np.ndarray
+    """[X_u, Y_v, Z_w]: linear translational drag [N/(m/s)]."""
+    D_quad: np.ndarray
+    """[X_|u|u, Y_|v|v, Z_|w|w]: quadratic translational drag [N/(m/s)²]."""
+    Dw_lin: np.ndarray
+    """[K_p, M_q, N_r]: linear rotational drag [N·m/(rad/s)]."""
+    Dw_quad: np.ndarray
+    """[K_|p|p, M_|q|q, N_|r|r]: quadratic rotational drag [N·m/(rad/s)²]."""
+    r_B: np.ndarray
+    """Centre of buoyancy relative to the centre of mass, body frame FRD [m] (above: negative z)."""
+    W: float
+    """Weight [N]."""
+    B: float
+    """Buoyancy [N]."""
+    limits: np.ndarray
+    """Actuator limits [τ_u (N), τ_q (N·m), τ_r (N·m)]; inf = none."""
+
+
+_VEHICLE_KEYS = {
+    "M": 3,
+    "J": 3,
+    "D_lin": 3,
+    "D_quad": 3,
+    "Dw_lin": 3,
+    "Dw_quad": 3,
+    "r_B": 3,
+    "W": 0,
+    "B": 0,
+}
+_OPTIONAL_KEYS = {"name", "description", "provenance", "limits"}
+
+
+def vehicle_from_mapping(data: dict[str, Any], where: str = "vehicle") -> VehicleParams:
+    """Build :class:`VehicleParams` from a mapping with the keys of ``config/vehicles/*.yaml``.
+
+    Raises :class:`~auv_homing_ros.errors.ConfigError` naming ``where.KEY`` on a missing or unknown
+    key, a wrong shape, a non-finite value, or a non-positive mass/inertia/weight/buoyancy, or
+    negative damping.
+    """
+    if not isinstance(data, dict):
+        raise ConfigError(f"{where}: expected a mapping of vehicle parameters or a preset name")
+    unknown = sorted(set(data) - set(_VEHICLE_KEYS) - _OPTIONAL_KEYS)
+    if unknown:
+        raise ConfigError(f"{where}.{unknown[0]}: unknown key (known: {', '.join(sorted(_VEHICLE_KEYS))}, limits)")
+    values: dict[str, Any] = {}
+    for key, size in _VEHICLE_KEYS.items():
+        if key not in data:
+            raise ConfigError(f"{where}.{key}: missing")
+        try:
+            arr = np.asarray(data[key], dtype=float)
+        except (TypeError, ValueError):
+            raise ConfigError(f"{where}.{key}: expected numbers, got {data[key]!r}") from None
+        if (size == 0 and arr.shape != ()) or (size and arr.shape != (size,)):
+            want = "a number" if size == 0 else f"a list of {size} numbers"
+            raise ConfigError(f"{where}.{key}: expected {want}, got {data[key]!r}")
+        if not np.all(np.isfinite(arr)):
+            raise ConfigError(f"{where}.{key}: must be finite")
+        values[key] = float(arr) if size == 0 else arr.copy()
+    for key in ("M", "J"):
+        if np.any(values[key] <= 0):
+            raise ConfigError(f"{where}.{key}: must be positive (a mass or inertia), got {data[key]!r}")
+    for key in ("W", "B"):
+        if values[key] <= 0:
+            raise ConfigError(f"{where}.{key}: must be positive [N], got {data[key]!r}")
+    for key in ("D_lin", "D_quad", "Dw_lin", "Dw_quad"):
+        if np.any(values[key] < 0):
+            raise ConfigError(f"{where}.{key}: damping must be non-negative, got {data[key]!r}")
+    limits = np.full(3, np.inf)
+    if data.get("limits") is not None:
+        lim = data["limits"]
+        if not isinstance(lim, dict) or set(lim) - {"tau_u", "tau_q", "tau_r"}:
+            raise ConfigError(f"{where}.limits: expected a mapping with keys tau_u, tau_q, tau_r")
+        for i, key in enumerate(("tau_u", "tau_q", "tau_r")):
+            if lim.get(key) is not None:
+                val = float(lim[key])
+                if not val > 0:
+                    raise ConfigError(f"{where}.limits.{key}: must be positive, got {lim[key]!r}")
+                limits[i] = val
+    return VehicleParams(limits=limits, **values)
+
+
+def vehicles_dir() -> Path:
+    """Folder of the vehicle presets (``config/vehicles``), installed or in the source tree."""
+    from auv_homing_ros.core.resources import config_dir
+
+    return config_dir() / "vehicles"
+
+
+def load_vehicle(spec: str | dict[str, Any], where: str = "vehicle") -> VehicleParams:
+    """A vehicle from a preset name (``config/vehicles/NAME.yaml``), a YAML path, or a mapping."""
+    if isinstance(spec, dict):
+        return vehicle_from_mapping(spec, where)
+    if not isinstance(spec, str):
+        raise ConfigError(f"{where}: expected a preset name, a file path or a mapping, got {spec!r}")
+    path = Path(spec)
+    if not path.suffix:
+        path = vehicles_dir() / f"{spec}.yaml"
+    if not path.is_file():
+        known = sorted(p.stem for p in vehicles_dir().glob("*.yaml"))
+        raise ConfigError(f"{where}: no vehicle preset or file {spec!r} (presets: {', '.join(known)})")
+    with path.open() as f:
+        data = yaml.safe_load(f)
+    return vehicle_from_mapping(data, where)
+
+
+@njit(cache=True, error_model="numpy")
+def damping(x: np.ndarray, lin: np.ndarray, quad: np.ndarray) -> np.ndarray:
+    """D(x) x with D(x) = diag(lin + quad |x|) (drag matrices of eq. 2)."""
+    return (lin + quad * np.abs(x)) * x
+
+
+@njit(cache=True, error_model="numpy")
+def g_v(R: np.ndarray, W: float, B: float) -> np.ndarray:
+    """g_v(R) = Rᵀ [0, 0, W − B]ᵀ [N], body frame (eq. 2). (Rᵀ e3 is the third row of R.)"""
+    return R[2, :] * (W - B)
+
+
+@njit(cache=True, error_model="numpy")
+def g_omega(R: np.ndarray, r_B: np.ndarray, B: float) -> np.ndarray:
+    """g_ω(R) = S(r_B) Rᵀ [0, 0, B]ᵀ [N·m], body frame (eq. 2)."""
+    return cross(r_B, R[2, :] * B)
+
+
+@njit(cache=True, error_model="numpy")
+def vehicle_accelerations(
+    v_r: np.ndarray, omega: np.ndarray, R: np.ndarray, tau: np.ndarray, veh: VehicleParams
+) -> np.ndarray:
+    """Eq. (10) (eq. (2) when v_r = v): returns ``[v̇_r (m/s²), ω̇ (rad/s²)]`` (6,), body frame.
+
+    ``tau = [τ_u (N), τ_q (N·m), τ_r (N·m)]``, the only inputs (underactuated: b_v = e1, B_ω picks q, r).
+    Written per component (the simulator calls it four times a step; whole-vector temporaries cost
+    more than the arithmetic here). Each line is one row of eq. (10); ``S(a) b = a × b``.
+    """
+    u, v, w = v_r[0], v_r[1], v_r[2]
+    p, q, r = omega[0], omega[1], omega[2]
+    Mu, Mv, Mw = veh.M[0] * u, veh.M[1] * v, veh.M[2] * w  # M v_r
+    Jp, Jq, Jr = veh.J[0] * p, veh.J[1] * q, veh.J[2] * r  # J ω
+    ex, ey, ez = R[2, 0], R[2, 1], R[2, 2]  # Rᵀ [0, 0, 1]ᵀ: "down" in the body frame
+    gv = veh.W - veh.B  # g_v = Rᵀ [0, 0, W − B]ᵀ = gv · (ex, ey, ez)
+    xb, yb, zb = veh.r_B[0] * veh.B, veh.r_B[1] * veh.B, veh.r_B[2] * veh.B  # B r_B, for g_ω = S(r_B) Rᵀ [0, 0, B]ᵀ
+    Dl, Dq, Wl, Wq = veh.D_lin, veh.D_quad, veh.Dw_lin, veh.Dw_quad
+    out = np.empty(6)
+    # M v̇_r = −S(ω) M v_r − D_v(v_r) v_r − g_v(R) + b_v τ_u
+    out[0] = (-(q * Mw - r * Mv) - (Dl[0] + Dq[0] * abs(u)) * u - gv * ex + tau[0]) / veh.M[0]
+    out[1] = (-(r * Mu - p * Mw) - (Dl[1] + Dq[1] * abs(v)) * v - gv * ey) / veh.M[1]
+    out[2] = (-(p * Mv - q * Mu) - (Dl[2] + Dq[2] * abs(w)) * w - gv * ez) / veh.M[2]
+    # J ω̇ = −S(v_r) M v_r − S(ω) J ω − D_ω(ω) ω − g_ω(R) + B_ω [τ_q, τ_r]ᵀ
+    out[3] = (-(v * Mw - w * Mv) - (q * Jr - r * Jq) - (Wl[0] + Wq[0] * abs(p)) * p - (yb * ez - zb * ey)) / veh.J[0]
+    out[4] = (
+        -(w * Mu - u * Mw) - (r * Jp - p * Jr) - (Wl[1] + Wq[1] * abs(q)) * q - (zb * ex - xb * ez) + tau[1]
+    ) / veh.J[1]
+    out[5] = (
+        -(u * Mv - v * Mu) - (p * Jq - q * Jp) - (Wl[2] + Wq[2] * abs(r)) * r - (xb * ey - yb * ex) + tau[2]
+    ) / veh.J[2]
+    return out
