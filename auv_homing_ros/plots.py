@@ -13,13 +13,14 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.figure import Figure
 
 __all__ = ["plot_run"]
 
 
-def _save(fig: plt.Figure, path: Path) -> Path:
+def _save(fig: Figure, path: Path) -> Path:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -32,10 +33,12 @@ def plot_run(
     title: str = "",
     pinger: Sequence[float] | None = None,
     start: Sequence[float] | None = None,
-    limits: Sequence[float] | None = None,
+    limits: Sequence[float] | np.ndarray | None = None,
 ) -> list[Path]:
-    """Write ``trajectory.png`` (Fig. 2), ``velocities.png`` (Fig. 3), ``attitude_inputs.png`` (Fig. 4)
-    and ``lyapunov.png`` (V3 and V1) into ``out_dir``; return their paths.
+    """Write the run's four figures into ``out_dir`` and return their paths.
+
+    ``trajectory.png`` (Fig. 2), ``velocities.png`` (Fig. 3), ``attitude_inputs.png`` (Fig. 4) and
+    ``lyapunov.png`` (V3 and V1).
 
     ``limits`` ([τ_u, τ_q, τ_r] maxima, N and N·m) draws the actuator limits on the input plots.
     """
@@ -78,11 +81,15 @@ def plot_run(
         axes[i, 0].plot(t, np.degrees(log[key]))
         axes[i, 0].set_ylabel(f"{name} [deg]")
         axes[i, 0].grid(alpha=0.3)
-    for i, (key, name, unit) in enumerate((("tau_u", "τ_u", "N"), ("tau_q", "τ_q", "N·m"), ("tau_r", "τ_r", "N·m"))):
+    for i, (key, name, unit) in enumerate(
+        (("tau_u", "τ_u", "N"), ("tau_q", "τ_q", "N·m"), ("tau_r", "τ_r", "N·m"))
+    ):
         axes[i, 1].plot(t, log[key], color="tab:orange")
         if limits is not None and np.isfinite(limits[i]):
             for sign in (1, -1):
-                axes[i, 1].axhline(sign * limits[i], color="tab:red", ls=":", lw=1, label="limit" if sign > 0 else None)
+                axes[i, 1].axhline(
+                    sign * limits[i], color="tab:red", ls=":", lw=1, label="limit" if sign > 0 else None
+                )
             axes[i, 1].legend(loc="best", fontsize=8)
         axes[i, 1].set_ylabel(f"{name} [{unit}]")
         axes[i, 1].grid(alpha=0.3)

@@ -32,11 +32,11 @@ def run(args: argparse.Namespace) -> int:
     print(human_summary(summary))
     print(f"[demo] figures: {', '.join(written)}", file=sys.stderr)
     try:
-        from auv_homing_ros.commands import sil
+        from auv_homing_ros.commands import sil  # type: ignore[attr-defined]
     except ImportError:
         print("[demo] SIL runner not available in this build; core simulation only", file=sys.stderr)
         return 0
-    return int(sil.demo(out) or 0)
+    return int(sil.demo(out) or 0)  # type: ignore[attr-defined]
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]

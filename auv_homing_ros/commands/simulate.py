@@ -92,6 +92,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Add the ``simulate`` sub-command."""
     p = sub.add_parser("simulate", help="simulate a scenario with the core (no ROS)", description=__doc__)
     add_scenario_arguments(p)
-    p.add_argument("--json", action="store_true", help="print one JSON object with the results and every parameter")
+    p.add_argument(
+        "--json", action="store_true", help="print one JSON object with the results and every parameter"
+    )
     p.add_argument("--plot", metavar="DIR", help="write the figures (paper Figs. 2-4, V3) as PNGs into DIR")
     p.set_defaults(func=run)

@@ -104,9 +104,7 @@ def omega_c_of(Pz1: np.ndarray, d_d: np.ndarray, v_c: np.ndarray, n: float) -> n
 
 
 @njit(cache=True, error_model="numpy")
-def omega_d_dot(
-    d: np.ndarray, v_c: np.ndarray, omega: np.ndarray, Vd: float, K1: np.ndarray
-) -> np.ndarray:
+def omega_d_dot(d: np.ndarray, v_c: np.ndarray, omega: np.ndarray, Vd: float, K1: np.ndarray) -> np.ndarray:
     """ω̇_d [rad/s²], the derivative of ω_d = −K1 S(e1) ω_c along the paper's kinematics.
 
     Derived here (the paper omits it for Section V) from, with ``a = P z1 = d_d − d``,

@@ -45,7 +45,7 @@ def skew(x: np.ndarray) -> np.ndarray:
 
 @njit(cache=True, error_model="numpy")
 def cross(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """x × y = S(x) y, written out (the hot paths use this instead of building S(x))."""
+    """X × y = S(x) y, written out (the hot paths use this instead of building S(x))."""
     return np.array([x[1] * y[2] - x[2] * y[1], x[2] * y[0] - x[0] * y[2], x[0] * y[1] - x[1] * y[0]])
 
 

@@ -46,7 +46,7 @@ class SimResult:
 
 def steps(period: float, dt: float, key: str) -> int:
     """A sensor period as a whole number of integration steps (rounded, at least 1)."""
-    return max(1, int(round(period / dt)))
+    return max(1, round(period / dt))
 
 
 def truth_of(scn: Scenario) -> SimTruth:
@@ -67,7 +67,7 @@ def settings_of(scn: Scenario) -> SimSettings:
     dt = scn.get("sim.dt")
     return SimSettings(
         dt=dt,
-        n_steps=int(math.ceil(scn.get("scenario.duration") / dt)),
+        n_steps=math.ceil(scn.get("scenario.duration") / dt),
         ahrs_every=steps(1.0 / scn.get("sensors.ahrs_rate"), dt, "sensors.ahrs_rate"),
         dvl_every=steps(1.0 / scn.get("sensors.dvl_rate"), dt, "sensors.dvl_rate"),
         ping_every=steps(scn.get("usbl.ping_period"), dt, "usbl.ping_period"),

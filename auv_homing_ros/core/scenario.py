@@ -101,7 +101,10 @@ SCHEMA: dict[str, dict[str, tuple[Check, bool]]] = {
     },
     "controller": {
         "desired_speed": (_positive, True),
-        "K1": (_vector(3, lambda a: bool(a[0] >= 0 and a[1] > 0 and a[2] > 0), "[k11 >= 0, k12 > 0, k13 > 0]"), True),
+        "K1": (
+            _vector(3, lambda a: bool(a[0] >= 0 and a[1] > 0 and a[2] > 0), "[k11 >= 0, k12 > 0, k13 > 0]"),
+            True,
+        ),
         "k2": (_positive, True),
         "K3": (_vector(2, lambda a: bool(np.all(a > 0)), "positive (diagonal of K3)"), True),
         "use_current": (_bool, True),
@@ -222,7 +225,9 @@ def parse_scenario(raw: Any, source: str = "<scenario>") -> Scenario:
             raise ConfigError(f"{section}: missing section (a mapping with keys {', '.join(sorted(keys))})")
         extra = sorted(set(values) - set(keys))
         if extra:
-            raise ConfigError(f"{section}.{extra[0]}: unknown key (keys of {section}: {', '.join(sorted(keys))})")
+            raise ConfigError(
+                f"{section}.{extra[0]}: unknown key (keys of {section}: {', '.join(sorted(keys))})"
+            )
         clean[section] = {}
         for key, (check, required) in keys.items():
             if key not in values:

@@ -136,7 +136,9 @@ def array_centre(x: np.ndarray, offset: np.ndarray) -> np.ndarray:
 @njit(cache=True, error_model="numpy")
 def measure_tdoa(x: np.ndarray, truth: SimTruth, noise_std: float, quantization: float) -> np.ndarray:
     """One ping: spherical-wave arrivals at the true pose, timing noise and quantization → Δ [s]."""
-    t = arrival_times(truth.receivers, truth.offset, x[0:3], rot_from_quat(x[3:7]), truth.pinger, truth.sound_speed)
+    t = arrival_times(
+        truth.receivers, truth.offset, x[0:3], rot_from_quat(x[3:7]), truth.pinger, truth.sound_speed
+    )
     if noise_std > 0.0:
         t = t + noise_std * np.random.standard_normal(t.shape[0])
     if quantization > 0.0:
@@ -195,14 +197,20 @@ def run_closed_loop(
             if cfg.dvl_noise_std > 0.0:
                 v_r_meas += cfg.dvl_noise_std * np.random.standard_normal(3)
                 v_meas += cfg.dvl_noise_std * np.random.standard_normal(3)
-        if k % cfg.ping_every == 0 and k > 0 and (cfg.ping_dropout == 0.0 or np.random.random() >= cfg.ping_dropout):
+        if (
+            k % cfg.ping_every == 0
+            and k > 0
+            and (cfg.ping_dropout == 0.0 or np.random.random() >= cfg.ping_dropout)
+        ):
             tdoa = measure_tdoa(x, truth, cfg.toa_noise_std, cfg.toa_quantization)
         if k % cfg.ahrs_every == 0:
             R_meas = R_true
             omega_meas = x[10:13].copy()
             if cfg.gyro_noise_std > 0.0:
                 omega_meas += cfg.gyro_noise_std * np.random.standard_normal(3)
-            tau, z1, z2, z3, V1, V3, _, _, _ = homing_law(tdoa, v_meas, v_r_meas, omega_meas, R_meas, usbl, veh, gains)
+            tau, z1, z2, z3, V1, V3, _, _, _ = homing_law(
+                tdoa, v_meas, v_r_meas, omega_meas, R_meas, usbl, veh, gains
+            )
             if cfg.saturate:
                 tau = np.minimum(np.maximum(tau, -veh.limits), veh.limits)
 

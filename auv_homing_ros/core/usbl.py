@@ -83,7 +83,9 @@ class UsblArray:
     """(3, 3) H_Rᵀ H_R / Vp [m·s]."""
 
     @classmethod
-    def create(cls, receivers: object, offset: object = (0.0, 0.0, 0.0), sound_speed: float = 1500.0) -> UsblArray:
+    def create(
+        cls, receivers: object, offset: object = (0.0, 0.0, 0.0), sound_speed: float = 1500.0
+    ) -> UsblArray:
         """Validate the geometry and precompute H_R and H_Q.
 
         Raises :class:`UsblGeometryError` naming the problem: wrong shape, non-finite values, fewer than
@@ -92,7 +94,9 @@ class UsblArray:
         rec = np.asarray(receivers, dtype=float)
         off = np.asarray(offset, dtype=float)
         if rec.ndim != 2 or rec.shape[1] != 3:
-            raise UsblGeometryError(f"receivers must be an N×3 list of [x, y, z] in metres, got shape {rec.shape}")
+            raise UsblGeometryError(
+                f"receivers must be an N×3 list of [x, y, z] in metres, got shape {rec.shape}"
+            )
         if off.shape != (3,):
             raise UsblGeometryError(f"offset must be 3 numbers [x, y, z] in metres, got shape {off.shape}")
         if not (np.all(np.isfinite(rec)) and np.all(np.isfinite(off))):
@@ -101,7 +105,9 @@ class UsblArray:
             raise UsblGeometryError(f"sound_speed must be a positive number of m/s, got {sound_speed}")
         n = rec.shape[0]
         if n < 4:
-            raise UsblGeometryError(f"at least 4 non-coplanar receivers are needed for a 3-D direction, got {n}")
+            raise UsblGeometryError(
+                f"at least 4 non-coplanar receivers are needed for a 3-D direction, got {n}"
+            )
         pairs = pair_indices(n)
         H_R = rec[pairs[:, 0]] - rec[pairs[:, 1]]
         sv = np.linalg.svd(H_R, compute_uv=False)
@@ -154,7 +160,7 @@ class UsblArray:
         return tdoa_from_direction(self.H_R, self.sound_speed, np.asarray(d, dtype=float))
 
     def direction_from_tdoa(self, tdoa: np.ndarray) -> np.ndarray:
-        """d = −H_Q⁻¹ H_Rᵀ Δ (paper, after eq. 4): least-squares direction, body frame (not normalised)."""
+        """D = −H_Q⁻¹ H_Rᵀ Δ (paper, after eq. 4): least-squares direction, body frame (not normalised)."""
         return direction_from_tdoa(self.model.P, np.asarray(tdoa, dtype=float))
 
 
@@ -166,7 +172,7 @@ def tdoa_from_direction(H_R: np.ndarray, Vp: float, d: np.ndarray) -> np.ndarray
 
 @njit(cache=True, error_model="numpy")
 def direction_from_tdoa(P: np.ndarray, tdoa: np.ndarray) -> np.ndarray:
-    """d = −H_Q⁻¹ H_Rᵀ Δ = −P Δ with ``P = H_Q⁻¹ H_Rᵀ`` (3×M); Δ (M,) [s] → d (3,), body frame."""
+    """D = −H_Q⁻¹ H_Rᵀ Δ = −P Δ with ``P = H_Q⁻¹ H_Rᵀ`` (3×M); Δ (M,) [s] → d (3,), body frame."""
     return -(P @ tdoa)
 
 
@@ -215,7 +221,9 @@ def semi_spherical_array(radius: float = 0.25) -> np.ndarray:
         polar = np.radians(polar_deg)
         for k in range(8):
             az = np.radians(phase_deg + 45.0 * k)
-            pts.append(radius * np.array([np.cos(polar), np.sin(polar) * np.cos(az), np.sin(polar) * np.sin(az)]))
+            pts.append(
+                radius * np.array([np.cos(polar), np.sin(polar) * np.cos(az), np.sin(polar) * np.sin(az)])
+            )
     return np.round(np.array(pts), 6)
 
 

@@ -91,7 +91,9 @@ def vehicle_from_mapping(data: dict[str, Any], where: str = "vehicle") -> Vehicl
         raise ConfigError(f"{where}: expected a mapping of vehicle parameters or a preset name")
     unknown = sorted(set(data) - set(_VEHICLE_KEYS) - _OPTIONAL_KEYS)
     if unknown:
-        raise ConfigError(f"{where}.{unknown[0]}: unknown key (known: {', '.join(sorted(_VEHICLE_KEYS))}, limits)")
+        raise ConfigError(
+            f"{where}.{unknown[0]}: unknown key (known: {', '.join(sorted(_VEHICLE_KEYS))}, limits)"
+        )
     values: dict[str, Any] = {}
     for key, size in _VEHICLE_KEYS.items():
         if key not in data:
@@ -187,7 +189,11 @@ def vehicle_accelerations(
     Jp, Jq, Jr = veh.J[0] * p, veh.J[1] * q, veh.J[2] * r  # J ω
     ex, ey, ez = R[2, 0], R[2, 1], R[2, 2]  # Rᵀ [0, 0, 1]ᵀ: "down" in the body frame
     gv = veh.W - veh.B  # g_v = Rᵀ [0, 0, W − B]ᵀ = gv · (ex, ey, ez)
-    xb, yb, zb = veh.r_B[0] * veh.B, veh.r_B[1] * veh.B, veh.r_B[2] * veh.B  # B r_B, for g_ω = S(r_B) Rᵀ [0, 0, B]ᵀ
+    xb, yb, zb = (
+        veh.r_B[0] * veh.B,
+        veh.r_B[1] * veh.B,
+        veh.r_B[2] * veh.B,
+    )  # B r_B, for g_ω = S(r_B) Rᵀ [0, 0, B]ᵀ
     Dl, Dq, Wl, Wq = veh.D_lin, veh.D_quad, veh.Dw_lin, veh.Dw_quad
     out = np.empty(6)
     # M v̇_r = −S(ω) M v_r − D_v(v_r) v_r − g_v(R) + b_v τ_u
@@ -195,7 +201,9 @@ def vehicle_accelerations(
     out[1] = (-(r * Mu - p * Mw) - (Dl[1] + Dq[1] * abs(v)) * v - gv * ey) / veh.M[1]
     out[2] = (-(p * Mv - q * Mu) - (Dl[2] + Dq[2] * abs(w)) * w - gv * ez) / veh.M[2]
     # J ω̇ = −S(v_r) M v_r − S(ω) J ω − D_ω(ω) ω − g_ω(R) + B_ω [τ_q, τ_r]ᵀ
-    out[3] = (-(v * Mw - w * Mv) - (q * Jr - r * Jq) - (Wl[0] + Wq[0] * abs(p)) * p - (yb * ez - zb * ey)) / veh.J[0]
+    out[3] = (
+        -(v * Mw - w * Mv) - (q * Jr - r * Jq) - (Wl[0] + Wq[0] * abs(p)) * p - (yb * ez - zb * ey)
+    ) / veh.J[0]
     out[4] = (
         -(w * Mu - u * Mw) - (r * Jp - p * Jr) - (Wl[1] + Wq[1] * abs(q)) * q - (zb * ex - xb * ez) + tau[1]
     ) / veh.J[1]

@@ -1,0 +1,106 @@
+"""Closed-loop acceptance of the core (issue: Section VI reproduced) on the shipped scenarios."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from auv_homing_ros.core.run import SimResult, simulate
+from auv_homing_ros.core.scenario import load_scenario
+
+PAPER = "paper_section6"
+
+
+def run(*overrides: str) -> SimResult:
+    return simulate(load_scenario(PAPER, list(overrides)))
+
+
+def assert_homed(r: SimResult, path_ratio: float = 1.07) -> None:
+    """Arrived within 1 m; path ≤ ratio × straight; by arrival sway/heave through the water and the
+    three rates below 1e-3 and the surge through the water at V_d within 1e-3."""
+    s = r.summary()
+    assert s["arrived"] and s["cpa_m"] <= 1.0
+    assert s["path_length_m"] <= path_ratio * s["straight_distance_m"]
+    log = r.log
+    for key in ("v_r", "w_r", "p", "q", "r"):
+        assert abs(log[key][-1]) < 1e-3, key
+    assert abs(log["u_r"][-1] - 2.0) < 1e-3
+
+
+@pytest.fixture(scope="module")
+def paper() -> SimResult:
+    return run()
+
+
+def test_paper_scenario_homes(paper: SimResult) -> None:
+    assert_homed(paper)
+    # straight distance of the paper's geometry, and a time above the kinematic limit (~679 s)
+    assert paper.straight_distance == pytest.approx(838.15, abs=0.01)
+    assert 679.0 < paper.t_arrival < 760.0  # type: ignore[operator]
+
+
+def test_zero_current_section_iv_homes() -> None:
+    assert_homed(run("scenario.current=[0,0,0]"))
+
+
+def test_baseline_in_current_arrives_with_a_longer_path(paper: SimResult) -> None:
+    base = run("controller.use_current=false")
+    assert base.arrived and base.cpa <= 1.0
+    assert base.path_length > paper.path_length * 1.05
+
+
+def test_V3_non_increasing(paper: SimResult) -> None:
+    """V3 never increases beyond integration error when the source is effectively at infinity (the
+    paper's assumption); at the paper's 838 m, the spherical wave adds a term the proof neglects,
+    bounded here at 1e-6 of V3(0) while more than 20 m from the pinger."""
+    log = paper.log
+    dV3 = np.diff(log["V3"])
+    far = log["range"][1:] > 20.0
+    assert dV3[far].max() <= 1e-6 * log["V3"][0]
+    distant = simulate(
+        load_scenario(
+            PAPER,
+            ["scenario.target_position=[50000,50000,45050]", "scenario.duration=3000", "sim.log_period=1.0"],
+        )
+    ).log
+    assert distant["V3"][-1] < 1e-6 * distant["V3"][0]
+    assert np.diff(distant["V3"]).max() <= 1e-12 * distant["V3"][0]
+
+
+def test_noisy_sampled_usbl_still_arrives() -> None:
+    r = run("usbl.toa_noise_std=1e-6", "usbl.ping_period=1.0", "scenario.seed=7")
+    assert r.arrived and r.cpa <= 1.0
+
+
+def test_four_receiver_array_homes() -> None:
+    assert_homed(run("usbl.receivers=tetrahedral_4"))
+
+
+def test_pointed_exactly_away_turns_and_arrives() -> None:
+    """Almost-global stability: start with the array's line of sight exactly behind the vehicle."""
+    d = np.array([500.0, 500.0, 450.0])
+    yaw = np.degrees(np.arctan2(-d[1], -d[0]))
+    pitch = np.degrees(np.arctan2(d[2], np.hypot(d[0], d[1])))  # nose up, away from the deeper pinger
+    r = run(
+        f"scenario.start_rpy_deg=[0,{pitch},{yaw}]",
+        "scenario.start_velocity=[0,0,0]",
+        "scenario.duration=3000",
+    )
+    assert r.arrived and r.cpa <= 1.0
+    # and without current (where exactly-away is the unstable equilibrium), timing noise breaks the tie
+    r0 = run(
+        f"scenario.start_rpy_deg=[0,{pitch},{yaw}]",
+        "scenario.start_velocity=[0,0,0]",
+        "scenario.current=[0,0,0]",
+        "usbl.toa_noise_std=1e-6",
+        "scenario.duration=3000",
+    )
+    assert r0.arrived and r0.cpa <= 1.0
+
+
+def test_same_seed_same_run_and_noise_matters() -> None:
+    a = run("usbl.toa_noise_std=5e-6", "usbl.ping_period=1.0", "scenario.duration=100")
+    b = run("usbl.toa_noise_std=5e-6", "usbl.ping_period=1.0", "scenario.duration=100")
+    c = run("usbl.toa_noise_std=5e-6", "usbl.ping_period=1.0", "scenario.duration=100", "scenario.seed=2")
+    np.testing.assert_array_equal(a.log["x"], b.log["x"])
+    assert not np.array_equal(a.log["x"], c.log["x"])
