@@ -13,6 +13,8 @@ import sys
 
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.pop("ROS_LOCALHOST_ONLY", None)
-os.environ["ROS_DOMAIN_ID"] = os.environ.get("AUV_HOMING_TEST_DOMAIN_ID") or str(random.Random().randint(110, 220))
+os.environ["ROS_DOMAIN_ID"] = os.environ.get("AUV_HOMING_TEST_DOMAIN_ID") or str(
+    random.Random().randint(110, 220)
+)
 os.environ.setdefault("AMENT_PREFIX_PATH", sys.prefix)
 os.environ.setdefault("MPLBACKEND", "Agg")

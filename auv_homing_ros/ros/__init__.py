@@ -1,0 +1,1 @@
+"""Thin rclpy nodes and the one module for frames and message conversion."""
