@@ -1,0 +1,217 @@
+"""The ``recorder`` node: records the package's topics to a rosbag2-compatible MCAP file.
+
+It polls the ROS graph for publishers of each configured topic; once a topic has one, it takes the
+topic's type and its publishers' actual QoS (``get_publishers_info_by_topic``), declares the MCAP
+channel (schema, ``offered_qos_profiles``, ``topic_type_hash``) and subscribes with ``raw=True``
+and a QoS compatible with every publisher (rosbag2's rule). The CDR bytes are written unchanged;
+``log_time`` is the receive time (the middleware's reception timestamp, or the node clock under
+``use_sim_time``), ``publish_time`` the publisher's source timestamp.
+
+The file is flushed every ``flush_period`` seconds (steady clock, so it never stalls with sim
+time): a SIGKILL loses at most that much. SIGINT and SIGTERM finish the file (summary, footer).
+It publishes nothing of its own.
+
+Parameters: ``output``, ``topics``, ``flush_period`` (s), ``discovery_period`` (s),
+``queue_depth``, ``compression``, ``chunk_size`` (bytes); all read-only.
+"""
+
+from __future__ import annotations
+
+import functools
+import signal
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import rclpy
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.clock import Clock
+from rclpy.clock_type import ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.utilities import try_shutdown
+
+from auv_homing_ros.errors import AuvHomingError
+from auv_homing_ros.log.msgtypes import message_class
+from auv_homing_ros.log.qos import adapt_request_to_offers, profiles_to_yaml
+from auv_homing_ros.log.schema import UnknownMessageTypeError
+from auv_homing_ros.log.topics import DEFAULT_RECORD_TOPICS
+from auv_homing_ros.log.writer import McapLogWriter
+
+
+def default_output_name() -> str:
+    """``auv_homing_YYYYmmdd-HHMMSS.mcap`` (local time), the default output file."""
+    return time.strftime("auv_homing_%Y%m%d-%H%M%S.mcap")
+
+
+class Recorder(Node):
+    """Records topics to MCAP; see the module docstring. Call :meth:`close` to finish the file."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("recorder", **kwargs)
+        ro = {"read_only": True}
+        output = self.declare_parameter(
+            "output",
+            "",
+            ParameterDescriptor(
+                description="MCAP file to write; empty = auv_homing_<date>-<time>.mcap", **ro
+            ),
+        ).value
+        topics = self.declare_parameter(
+            "topics",
+            list(DEFAULT_RECORD_TOPICS),
+            ParameterDescriptor(
+                description="topics to record; relative names resolve in this node's namespace", **ro
+            ),
+        ).value
+        flush_period = self.declare_parameter(
+            "flush_period",
+            0.5,
+            ParameterDescriptor(
+                description="seconds between flushes to disk (steady clock): the most a SIGKILL loses",
+                floating_point_range=[FloatingPointRange(from_value=0.05, to_value=1.0, step=0.0)],
+                **ro,
+            ),
+        ).value
+        discovery_period = self.declare_parameter(
+            "discovery_period",
+            0.2,
+            ParameterDescriptor(
+                description="seconds between looks for new publishers of the configured topics",
+                floating_point_range=[FloatingPointRange(from_value=0.01, to_value=10.0, step=0.0)],
+                **ro,
+            ),
+        ).value
+        self._depth = int(
+            self.declare_parameter(
+                "queue_depth",
+                1000,
+                ParameterDescriptor(
+                    description="subscription history depth (messages) per topic; absorbs write stalls",
+                    integer_range=[IntegerRange(from_value=1, to_value=100000, step=1)],
+                    **ro,
+                ),
+            ).value
+        )
+        compression = self.declare_parameter(
+            "compression",
+            "zstd",
+            ParameterDescriptor(description="MCAP chunk compression: zstd, lz4 or none", **ro),
+        ).value
+        chunk_size = self.declare_parameter(
+            "chunk_size",
+            1024 * 1024,
+            ParameterDescriptor(
+                description="uncompressed MCAP chunk size (bytes) at which a chunk is closed early",
+                integer_range=[IntegerRange(from_value=1024, to_value=1 << 30, step=1)],
+                **ro,
+            ),
+        ).value
+        self.output = Path(output or default_output_name())
+        self._writer = McapLogWriter(self.output, compression=str(compression), chunk_size=int(chunk_size))
+        self._use_sim_time = bool(self.get_parameter("use_sim_time").value)
+        # Resolved name -> configured name, for topics not subscribed yet.
+        self._pending: dict[str, str] = {self.resolve_topic_name(t): t for t in topics}
+        self._skipped: set[str] = set()
+        self._raw_subscriptions: dict[str, Any] = {}
+        self._closed = False
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._discover()
+        self.create_timer(float(discovery_period), self._discover, clock=steady)
+        self.create_timer(float(flush_period), self._flush, clock=steady)
+        self.get_logger().info(
+            f"recording to {self.output} (flush every {flush_period:g} s); waiting for publishers on "
+            + ", ".join(sorted(self._pending))
+        )
+
+    @property
+    def message_counts(self) -> dict[str, int]:
+        """Messages written so far per topic."""
+        return self._writer.message_counts
+
+    def _discover(self) -> None:
+        for topic in list(self._pending):
+            infos = self.get_publishers_info_by_topic(topic)
+            if not infos:
+                continue
+            types = sorted({info.topic_type for info in infos})
+            type_name = types[0]
+            if len(types) > 1:
+                self.get_logger().warning(
+                    f"{topic} is published with several types {types}; recording {type_name}"
+                )
+            try:
+                cls = message_class(type_name)
+                offers = [info.qos_profile for info in infos if info.topic_type == type_name]
+                self._writer.add_topic(topic, type_name, offered_qos_profiles=profiles_to_yaml(offers))
+            except UnknownMessageTypeError as exc:
+                if topic not in self._skipped:
+                    self._skipped.add(topic)
+                    self.get_logger().error(f"not recording {topic}: {exc}")
+                continue
+            qos = adapt_request_to_offers(offers, self._depth)
+            # The callback takes (data, info): rclpy then hands the rmw message info along.
+            self._raw_subscriptions[topic] = self.create_subscription(
+                cls, topic, functools.partial(self._on_message, topic), qos, raw=True
+            )
+            del self._pending[topic]
+            self.get_logger().info(f"recording {topic} [{type_name}] from {len(offers)} publisher(s)")
+
+    def _on_message(self, topic: str, data: bytes, info: dict[str, Any]) -> None:
+        if self._closed:
+            return
+        received = info.get("received_timestamp") if isinstance(info, dict) else None
+        if self._use_sim_time or not received:
+            received = self.get_clock().now().nanoseconds
+        source = info.get("source_timestamp") if isinstance(info, dict) else None
+        sequence = info.get("publication_sequence_number") if isinstance(info, dict) else None
+        self._writer.write(topic, data, int(received), int(source or received), int(sequence or 0))
+
+    def _flush(self) -> None:
+        if not self._closed:
+            self._writer.flush()
+
+    def close(self) -> None:
+        """Finish the MCAP file (summary, footer); later messages are dropped."""
+        if self._closed:
+            return
+        self._closed = True
+        self._writer.close()
+        counts = self._writer.message_counts
+        text = f"wrote {sum(counts.values())} messages to {self.output}: " + ", ".join(
+            f"{t} {n}" for t, n in sorted(counts.items())
+        )
+        if self.context.ok():
+            self.get_logger().info(text)
+        else:  # after a signal the context is shut down and /rosout can no longer be published
+            print(f"[recorder] {text}", file=sys.stderr)
+
+
+def main(args: Sequence[str] | None = None) -> int:
+    """Entry point of the ``recorder`` console script (``ros2 run auv_homing_ros recorder``)."""
+    rclpy.init(args=list(args) if args is not None else None)
+    node: Recorder | None = None
+    status = 0
+    try:
+        node = Recorder()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except AuvHomingError as exc:
+        print(f"recorder: error: {exc}", file=sys.stderr)
+        status = 2
+    finally:
+        # A second Ctrl-C must not cut the summary being written.
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        if node is not None:
+            node.close()
+            node.destroy_node()
+        try_shutdown()
+    return status
+
+
+if __name__ == "__main__":
+    sys.exit(main())

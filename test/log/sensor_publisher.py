@@ -1,0 +1,96 @@
+"""Test helper process: publishes the package's sensor topics at realistic rates and counts them.
+
+Waits (bounded) until every publisher has a subscriber, publishes for ``--duration`` seconds,
+then prints one JSON line: ``{"published": {topic: [publish wall time ns, ...]}}``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+import rclpy
+from geometry_msgs.msg import TwistWithCovarianceStamped
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile
+from sensor_msgs.msg import Imu
+from std_msgs.msg import Float64MultiArray, String
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--duration", type=float, required=True)
+    parser.add_argument("--imu-hz", type=float, default=100.0)
+    parser.add_argument("--dvl-hz", type=float, default=10.0)
+    parser.add_argument("--tdoa-hz", type=float, default=1.0)
+    parser.add_argument("--wait", type=float, default=30.0, help="max seconds to wait for subscribers")
+    args = parser.parse_args()
+
+    rclpy.init()
+    node = Node("test_sensor_publisher")
+    pubs = {
+        "/ahrs/imu": node.create_publisher(Imu, "ahrs/imu", 10),
+        "/dvl/velocity": node.create_publisher(TwistWithCovarianceStamped, "dvl/velocity", 10),
+        "/dvl/water_velocity": node.create_publisher(TwistWithCovarianceStamped, "dvl/water_velocity", 10),
+        "/usbl/tdoa": node.create_publisher(Float64MultiArray, "usbl/tdoa", 10),
+        "/usbl/geometry": node.create_publisher(
+            String, "usbl/geometry", QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        ),
+    }
+    published: dict[str, list[int]] = {t: [] for t in pubs}
+
+    def send(topic: str, msg: object) -> None:
+        now = time.time_ns()
+        if hasattr(msg, "header"):
+            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(now, 1_000_000_000)
+        pubs[topic].publish(msg)
+        published[topic].append(now)
+
+    send("/usbl/geometry", String(data='{"receivers": 4}'))
+    deadline = time.monotonic() + args.wait
+    while any(p.get_subscription_count() == 0 for p in pubs.values()):
+        if time.monotonic() > deadline:
+            print("no subscriber matched", file=sys.stderr)
+            return 3
+        time.sleep(0.01)
+    print("MATCHED", file=sys.stderr, flush=True)
+
+    counter = {"tdoa": 0}
+
+    def imu() -> None:
+        m = Imu()
+        m.orientation.w = 1.0
+        m.angular_velocity.z = 0.01 * len(published["/ahrs/imu"])
+        send("/ahrs/imu", m)
+
+    def dvl() -> None:
+        for topic in ("/dvl/velocity", "/dvl/water_velocity"):
+            m = TwistWithCovarianceStamped()
+            m.twist.twist.linear.x = 1.5
+            send(topic, m)
+
+    def tdoa() -> None:
+        counter["tdoa"] += 1
+        send("/usbl/tdoa", Float64MultiArray(data=[1e-4 * counter["tdoa"], -2e-4, 3e-5]))
+
+    node.create_timer(1.0 / args.imu_hz, imu)
+    node.create_timer(1.0 / args.dvl_hz, dvl)
+    node.create_timer(1.0 / args.tdoa_hz, tdoa)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    end = time.monotonic() + args.duration
+    try:
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=max(0.0, min(0.05, end - time.monotonic())))
+    finally:
+        print(json.dumps({"published": published}), flush=True)
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

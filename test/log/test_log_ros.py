@@ -1,0 +1,181 @@
+"""Recorder and player as real ROS 2 processes (DDS on localhost, the session's private domain)."""
+
+from __future__ import annotations
+
+import itertools
+import json
+import signal
+import time
+from pathlib import Path
+
+import pytest
+from log_test_utils import (
+    HERE,
+    processes,
+    recorder_args,
+    salvaged_counts,
+    stop,
+    wait_until,
+    write_timeline_log,
+)
+
+from auv_homing_ros.cli import main as cli
+from auv_homing_ros.errors import LogFileError
+from auv_homing_ros.log.reader import LogReader
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+PUBLISHER = str(HERE / "sensor_publisher.py")
+SUBSCRIBER = str(HERE / "raw_subscriber.py")
+SECOND = 1_000_000_000
+
+
+def _published(text: str) -> dict[str, list[int]]:
+    return json.loads(text.strip().splitlines()[-1])["published"]
+
+
+@pytest.mark.parametrize(("sig", "duration"), [(signal.SIGTERM, 5.0), (signal.SIGINT, 2.0)])
+def test_recorder_keeps_every_message_and_finishes_on_signal(
+    tmp_path: Path, sig: int, duration: float
+) -> None:
+    out = tmp_path / "run.mcap"
+    with processes(tmp_path) as procs:
+        recorder = procs.start("recorder", recorder_args(out))
+        publisher = procs.start("publisher", [PUBLISHER, "--duration", str(duration)])
+        assert publisher.wait(timeout=60 + duration) == 0, procs.errors("publisher")
+        sent = {topic: len(times) for topic, times in _published(procs.output("publisher")).items()}
+        # Wait until the recorder has flushed everything it was sent, then stop it.
+        assert wait_until(lambda: salvaged_counts(out) == sent, timeout=15), (salvaged_counts(out), sent)
+        assert stop(recorder, sig) == 0, procs.errors("recorder")
+    # Realistic rates: 100 Hz IMU, 10 Hz DVL (two topics), 1 Hz TDOA, one latched geometry.
+    assert sent["/ahrs/imu"] >= 90 * duration
+    assert sent["/dvl/velocity"] >= 9 * duration
+    assert sent["/usbl/tdoa"] >= duration - 1
+    with LogReader(out) as log:  # a complete file: footer, summary, indexes, rosbag2 record
+        info = log.info()
+        assert {t.topic: t.count for t in info.topics if t.count} == sent
+        assert log.summary.statistics is not None
+        assert all(c.message_index_offsets for c in log.summary.chunk_indexes)
+        meta = log.rosbag2_metadata()
+        assert meta is not None and meta["message_count"] == sum(sent.values())
+        decoded = {topic: 0 for topic in sent}
+        for raw, msg in log.iter_decoded():
+            decoded[raw.topic] += 1
+            assert raw.publish_time_ns <= raw.log_time_ns  # sent before received (same host clock)
+            if raw.topic == "/ahrs/imu":
+                assert msg.orientation.w == 1.0
+        assert decoded == sent
+        geometry = next(t for t in info.topics if t.topic == "/usbl/geometry")
+    assert "transient_local" in geometry.offered_qos_profiles
+    imu = next(t for t in info.topics if t.topic == "/ahrs/imu")
+    assert imu.rate_hz == pytest.approx(100.0, rel=0.1)
+
+
+def test_sigkill_then_recover_loses_at_most_about_a_second(tmp_path: Path) -> None:
+    out = tmp_path / "killed.mcap"
+    fixed = tmp_path / "fixed.mcap"
+    with processes(tmp_path) as procs:
+        recorder = procs.start("recorder", recorder_args(out))
+        publisher = procs.start("publisher", [PUBLISHER, "--duration", "6"])
+        # Kill mid-run, once about 2.5 s of IMU data is on disk.
+        assert wait_until(lambda: salvaged_counts(out).get("/ahrs/imu", 0) >= 250, timeout=60)
+        killed_at = time.time_ns()
+        recorder.send_signal(signal.SIGKILL)
+        recorder.wait(timeout=10)
+        assert publisher.wait(timeout=60) == 0, procs.errors("publisher")
+        published = _published(procs.output("publisher"))
+    with pytest.raises(LogFileError, match="truncated"):
+        LogReader(out)
+    assert cli(["recover", str(out), str(fixed)]) == 0
+    with LogReader(fixed) as log:
+        kept = {t.topic: t.count for t in log.info().topics}
+    for topic, times in published.items():
+        before_kill = sum(1 for t in times if t <= killed_at)
+        older_than_a_second = sum(1 for t in times if t <= killed_at - SECOND)
+        assert older_than_a_second <= kept.get(topic, 0) <= before_kill, (topic, kept, before_kill)
+    assert sum(kept.values()) > 0
+
+
+def _replay(tmp_path: Path, log: Path, rate: float, start: float, duration: float) -> tuple[list, list]:
+    with LogReader(log) as reader:
+        t0 = reader.summary.statistics.message_start_time
+        window = (t0 + round(start * 1e9), t0 + round((start + duration) * 1e9))
+        expected = [
+            (m.topic, m.data.hex(), m.log_time_ns)
+            for m in reader.iter_raw(["/ahrs/imu", "/usbl/tdoa"], window[0], window[1])
+        ]
+    with processes(tmp_path) as procs:
+        subscriber = procs.start(
+            "subscriber",
+            [
+                SUBSCRIBER,
+                "--topic",
+                "/ahrs/imu=sensor_msgs/msg/Imu",
+                "--topic",
+                "/usbl/tdoa=std_msgs/msg/Float64MultiArray",
+                "--expect",
+                str(len(expected)),
+                "--idle",
+                "5",
+            ],
+        )
+        assert wait_until(lambda: "READY" in procs.errors("subscriber"), timeout=60)
+        player = procs.start(
+            "player",
+            [
+                "-m",
+                "auv_homing_ros.cli",
+                "replay",
+                str(log),
+                "--rate",
+                str(rate),
+                "--start",
+                str(start),
+                "--duration",
+                str(duration),
+                "--topics",
+                "/ahrs/imu",
+                "/usbl/tdoa",
+                "--wait-for-subscribers",
+                "30",
+            ],
+        )
+        assert player.wait(timeout=60 + duration / rate) == 0, procs.errors("player")
+        assert subscriber.wait(timeout=30) == 0, procs.errors("subscriber")
+        received = json.loads(procs.output("subscriber").strip().splitlines()[-1])
+    return expected, received
+
+
+def test_replay_same_bytes_same_order_recorded_timing(tmp_path: Path) -> None:
+    log = tmp_path / "timeline.mcap"
+    write_timeline_log(log, seconds=12.0)
+    expected, received = _replay(tmp_path, log, rate=1.0, start=1.0, duration=10.0)
+    assert len(expected) > 60
+    assert [(t, d) for t, d, _ in received] == [(t, d) for t, d, _ in expected]
+    gaps_log = [b[2] - a[2] for a, b in itertools.pairwise(expected)]
+    gaps_rx = [b[2] - a[2] for a, b in itertools.pairwise(received)]
+    errors = [abs(rx - lg) / lg for rx, lg in zip(gaps_rx, gaps_log, strict=True)]
+    assert max(errors) <= 0.10, sorted(errors)[-5:]
+    span_log = expected[-1][2] - expected[0][2]
+    span_rx = received[-1][2] - received[0][2]
+    assert span_rx == pytest.approx(span_log, rel=0.01)
+
+
+def test_replay_at_rate_5_takes_a_fifth_of_the_time(tmp_path: Path) -> None:
+    log = tmp_path / "timeline.mcap"
+    write_timeline_log(log, seconds=12.0)
+    expected, received = _replay(tmp_path, log, rate=5.0, start=1.0, duration=10.0)
+    assert [(t, d) for t, d, _ in received] == [(t, d) for t, d, _ in expected]
+    span_log = expected[-1][2] - expected[0][2]
+    span_rx = received[-1][2] - received[0][2]
+    assert span_rx == pytest.approx(span_log / 5.0, rel=0.1)
+
+
+def test_player_console_script_reports_a_bad_log(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.mcap"
+    bad.write_text("not a log")
+    with processes(tmp_path) as procs:
+        player = procs.start("player", ["-m", "auv_homing_ros.ros.player", str(bad)])
+        assert player.wait(timeout=60) == 2
+        err = procs.errors("player").strip()
+    assert err.startswith("player: error:") and "not an MCAP file" in err and "\n" not in err
+    assert bad.read_text() == "not a log"
