@@ -1,0 +1,737 @@
+"""Input supervision of the homing controller: a pure state machine with an injected clock (issue 5).
+
+No wall clock, no rclpy: every call takes times in seconds. The controller node calls::
+
+    sup = Supervisor(array, HomingController(array.model, vehicle, gains, saturate), SupervisorParams(...))
+    sup.on_tdoa(stamp, tdoa, received=now)              # Δ (M,) [s], paper pair order
+    sup.on_arrivals(stamp, arrivals, received=now)      # or arrival times (N,) [s], NaN = missing
+    sup.on_dvl(stamp, v, v_r, v_cov=None, v_r_cov=None, received=now)  # body FRD [m/s]; None = absent
+    sup.on_ahrs(stamp, q, omega, received=now)          # q [w, x, y, z] {B}→{I}; ω body [rad/s]
+    sup.on_range(stamp, range_m, received=now)          # optional: two-way-travel-time range [m]
+    tau, state, out = sup.command(now)                  # publish tau (3,) and state on every call
+    sup.diagnostics(now)                                # -> list[DiagnosticEntry] for /diagnostics
+
+Clocks. ``stamp`` is the message's header stamp: it orders samples per input, and a stamp not newer
+than the last accepted one of that input (duplicate or out of order) is ignored and counted.
+``received`` (default: ``stamp``) and ``now`` are the node's non-stalling clock (steady time on the
+vehicle, sim time in SIL): every timeout is ``now − received`` of the last accepted sample.
+AHRS stamps and ping stamps are assumed to share a clock (used to look up the attitude at a ping).
+
+States (:class:`HomingState`):
+
+- ``homing``: all inputs fresh; the configured law (Section V when ``gains.use_current``).
+- ``degraded`` (WARN): DVL bottom lock lost (ground velocity stale) while water track continues —
+  the law keeps using the last good current estimate, low-pass filtered in {I}
+  (``v_c,I ← v_c,I + (1 − e^{−Δt/T}) (R (v − v_r) − v_c,I)``, ``T = current_filter_tau``) and
+  ``v = v_r + Rᵀ v_c,I``; after ``current_hold_timeout`` without bottom lock (or without any
+  estimate) the Section IV law (``use_current = False``). Also: water track lost while bottom lock
+  continues (``v_r = v − Rᵀ v_c,I``).
+- ``safe`` (ERROR): AHRS or TDOA stale / never received, both DVL tracks lost, a non-finite clock,
+  or the law returned a non-finite value. **Safe output: τ = [0, 0, 0]** (zero surge force, zero
+  pitch and yaw torques). Leaves by itself when the data returns.
+- ``arrived`` (latched until :meth:`Supervisor.reset` or re-enabling): range ≤ ``arrival_radius``
+  (when a fresh range is known), or overflight: once the pinger has been ahead (``d_x ≥
+  overflight_arm_dx``), consecutive pings spanning at least ``overflight_time`` all show it behind
+  (``d_x < overflight_dx``; a gap longer than ``tdoa_timeout`` restarts the count).
+  Output τ = 0 (no surge force; the law is undefined over the pinger, so no torques either).
+- ``disabled``: :meth:`Supervisor.set_enabled(False) <Supervisor.set_enabled>`; τ = 0.
+
+With a fresh range ``r < slow_radius`` the desired speed is scaled to
+``V_d' = max(slow_min_speed, V_d r / slow_radius)`` (never above V_d; the state stays ``homing``);
+``slow_min_speed`` must exceed the current for the vehicle to make headway.
+
+Validation. TDOA: :mod:`.tdoa_check` (whole-ping rejections and robust fit). AHRS: q and ω finite,
+``|‖q‖ − 1| ≤ quat_norm_tolerance`` (then renormalised), ``|ω_i| ≤ max_rate``. DVL: 3 finite
+components, each ``≤ max_dvl_speed`` in magnitude (so one corrupt sample cannot poison the current
+filter); a covariance (3×3 or 9 row-major, linear block) marks the sample invalid when its first
+diagonal element is < 0 (REP-145 practice: ``cov[0] = −1`` means "no data") or it holds NaN; an
+all-zero covariance ("unknown") is accepted. Range: finite and ≥ 0. Stamps: finite. Every refused
+sample is counted per input and reason; the ``on_*`` methods return an :class:`InputOutcome`.
+
+Diagnostics (:meth:`Supervisor.diagnostics`): entries ``homing`` (OK in homing/arrived/disabled,
+WARN degraded, ERROR safe; the message says why), ``tdoa``, ``ahrs``, ``dvl_ground``, ``dvl_water``,
+``range`` (stale: ERROR for tdoa/ahrs, WARN otherwise; last sample rejected: WARN with the reason)
+and ``arrival``; values are strings (counters, ages, fit quality), as in ``diagnostic_msgs/KeyValue``.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from collections import Counter
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields
+from typing import Any
+
+import numpy as np
+
+from auv_homing_ros.core.between_pings import AttitudeHistory, DirectionHold
+from auv_homing_ros.core.control import ControlGains, ControlOutput, HomingController
+from auv_homing_ros.core.geometry import rot_from_quat
+from auv_homing_ros.core.tdoa_check import TdoaChecker, TdoaCheckParams, TdoaFit, TdoaRejection
+from auv_homing_ros.core.usbl import UsblArray
+from auv_homing_ros.errors import ConfigError
+
+__all__ = [
+    "DiagLevel",
+    "DiagnosticEntry",
+    "HomingState",
+    "InputOutcome",
+    "Supervisor",
+    "SupervisorParams",
+]
+
+
+class HomingState(enum.StrEnum):
+    """The homing state the controller publishes."""
+
+    HOMING = "homing"
+    DEGRADED = "degraded"
+    SAFE = "safe"
+    ARRIVED = "arrived"
+    DISABLED = "disabled"
+
+
+class DiagLevel(enum.IntEnum):
+    """Diagnostic level, same numbers as ``diagnostic_msgs/DiagnosticStatus`` (OK 0, WARN 1, ERROR 2)."""
+
+    OK = 0
+    WARN = 1
+    ERROR = 2
+
+
+@dataclass(frozen=True)
+class DiagnosticEntry:
+    """One ``/diagnostics`` status as plain data: name, level, why, and key/value counters."""
+
+    name: str
+    level: DiagLevel
+    message: str
+    values: dict[str, str]
+
+
+@dataclass(frozen=True)
+class InputOutcome:
+    """What happened to one input sample: ``accepted``, or why not (``reason`` is a short key)."""
+
+    accepted: bool
+    reason: str = ""
+    detail: str = ""
+
+
+_OK = InputOutcome(True)
+
+
+@dataclass(frozen=True)
+class SupervisorParams:
+    """Timeouts [s], filter, validation and arrival parameters (from the node's ROS parameters)."""
+
+    tdoa_timeout: float = 3.0
+    """No accepted ping for this long → ``safe`` [s]."""
+    ahrs_timeout: float = 0.2
+    """No accepted AHRS sample for this long → ``safe`` [s]."""
+    dvl_ground_timeout: float = 1.0
+    """No accepted velocity over ground for this long = bottom lock lost [s]."""
+    dvl_water_timeout: float = 1.0
+    """No accepted velocity through water for this long = water track lost [s]."""
+    range_timeout: float = 3.0
+    """A range older than this is not used [s]."""
+    current_hold_timeout: float = 60.0
+    """After bottom lock is lost, use the filtered current estimate this long, then Section IV [s]."""
+    current_filter_tau: float = 10.0
+    """Time constant of the current estimate's low-pass filter in {I} [s]."""
+    quat_norm_tolerance: float = 0.01
+    """Largest accepted |‖q‖ − 1| of an AHRS quaternion."""
+    max_rate: float = 10.0
+    """Largest accepted AHRS ‖ω‖ [rad/s] (larger is a corrupt sample)."""
+    max_dvl_speed: float = 20.0
+    """Largest accepted DVL ‖v‖ or ‖v_r‖ [m/s] (larger is a corrupt sample)."""
+    arrival_radius: float = 1.0
+    """Range at or below which arrival is declared [m]."""
+    slow_radius: float = 20.0
+    """Range below which the desired speed is reduced [m] (0: never)."""
+    slow_min_speed: float = 0.5
+    """Lowest desired speed while slowing down [m/s]."""
+    overflight_detection: bool = True
+    """Declare arrival on overflight (works without range)."""
+    overflight_arm_dx: float = 0.7
+    """Overflight detection arms once a ping has d_x ≥ this (pinger ahead)."""
+    overflight_dx: float = 0.0
+    """A ping with d_x below this has the pinger behind."""
+    overflight_time: float = 3.0
+    """The pinger must stay behind for this long [s]."""
+    rotate_between_pings: bool = True
+    """Rotate the last direction with the attitude change between pings (else zero-order hold)."""
+    attitude_max_gap: float = 0.1
+    """A ping stamp may be this far past the newest AHRS sample to use it as R_ping [s]."""
+    tdoa_check: TdoaCheckParams = field(default_factory=TdoaCheckParams)
+    """Validation tolerances of :mod:`.tdoa_check`."""
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, Any]) -> SupervisorParams:
+        """Build from flat parameters (e.g. ROS parameters): field names, and ``tdoa_check.<field>``.
+
+        Raises :class:`~auv_homing_ros.errors.ConfigError` for an unknown key or a bad value.
+        """
+        own = {f.name for f in fields(cls)} - {"tdoa_check"}
+        check = {f.name for f in fields(TdoaCheckParams)}
+        top: dict[str, Any] = {}
+        sub: dict[str, Any] = {}
+        flags = {f.name for f in fields(cls) if f.type in ("bool", bool)}
+        for key, value in values.items():
+            name = key.removeprefix("tdoa_check.")
+            if not ((key.startswith("tdoa_check.") and name in check) or key in own):
+                known = sorted(own) + sorted(f"tdoa_check.{n}" for n in check)
+                raise ConfigError(f"supervisor.{key}: unknown parameter (known: {', '.join(known)})")
+            if key in flags:
+                if not isinstance(value, bool):
+                    raise ConfigError(f"supervisor.{key}: must be true or false, got {value!r}")
+                top[key] = value
+                continue
+            try:
+                number = float(value)
+            except (TypeError, ValueError):
+                raise ConfigError(f"supervisor.{key}: must be a number, got {value!r}") from None
+            (top if key in own else sub)[name] = number
+        return cls(**top, tdoa_check=TdoaCheckParams(**sub)).validated()
+
+    def validated(self) -> SupervisorParams:
+        """Return ``self`` or raise :class:`~auv_homing_ros.errors.ConfigError` naming the bad value."""
+        positive = (
+            "tdoa_timeout",
+            "ahrs_timeout",
+            "dvl_ground_timeout",
+            "dvl_water_timeout",
+            "range_timeout",
+            "current_filter_tau",
+            "quat_norm_tolerance",
+            "max_rate",
+            "max_dvl_speed",
+            "arrival_radius",
+            "slow_min_speed",
+            "attitude_max_gap",
+        )
+        for name in positive:
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ConfigError(f"supervisor.{name}: must be a finite number > 0, got {value!r}")
+        for name in ("current_hold_timeout", "slow_radius", "overflight_time"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ConfigError(f"supervisor.{name}: must be a finite number ≥ 0, got {value!r}")
+        c = self.tdoa_check
+        for name in (
+            "baseline_tolerance",
+            "outlier_abs",
+            "outlier_sigma",
+            "norm_tolerance",
+            "min_singular_ratio",
+        ):
+            value = getattr(c, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ConfigError(f"supervisor.tdoa_check.{name}: must be a finite number > 0, got {value!r}")
+        if not 0.0 <= c.max_outlier_fraction < 1.0:
+            raise ConfigError("supervisor.tdoa_check.max_outlier_fraction: must be in [0, 1)")
+        if not -1.0 <= self.overflight_dx < self.overflight_arm_dx <= 1.0:
+            raise ConfigError(
+                "supervisor.overflight_dx / overflight_arm_dx: "
+                "need −1 ≤ overflight_dx < overflight_arm_dx ≤ 1"
+            )
+        return self
+
+
+@dataclass
+class _Stream:
+    """Book-keeping of one input: stamps, freshness, counters."""
+
+    name: str
+    timeout: float
+    last_stamp: float | None = None
+    last_received: float | None = None
+    accepted: int = 0
+    rejected: Counter[str] = field(default_factory=Counter)
+    ignored_stamps: int = 0
+    last_outcome: InputOutcome | None = None
+
+    def admit(self, stamp: Any) -> InputOutcome | None:
+        """None if ``stamp`` is newer than the last accepted one, else the (counted) refusal."""
+        try:
+            s = float(stamp)
+        except (TypeError, ValueError):
+            return self.reject("bad_stamp", "stamp is not a number")
+        if not math.isfinite(s):
+            return self.reject("bad_stamp", f"stamp {s} is not finite")
+        if self.last_stamp is not None and s <= self.last_stamp:
+            self.ignored_stamps += 1
+            what = "duplicate" if s == self.last_stamp else "out-of-order"
+            return InputOutcome(False, "stale_stamp", f"{what} stamp {s:.6f} ≤ last {self.last_stamp:.6f}")
+        return None
+
+    def reject(self, reason: str, detail: str) -> InputOutcome:
+        out = InputOutcome(False, reason, detail)
+        self.rejected[reason] += 1
+        self.last_outcome = out
+        return out
+
+    def accept(self, stamp: float, received: float) -> InputOutcome:
+        self.last_stamp = float(stamp)
+        self.last_received = float(received)
+        self.accepted += 1
+        self.last_outcome = _OK
+        return _OK
+
+    def age(self, now: float) -> float:
+        """Seconds since the last accepted sample (inf if none)."""
+        return math.inf if self.last_received is None else now - self.last_received
+
+    def fresh(self, now: float) -> bool:
+        return self.age(now) <= self.timeout
+
+    def values(self, now: float) -> dict[str, str]:
+        out = {
+            "accepted": str(self.accepted),
+            "rejected": str(sum(self.rejected.values())),
+            "ignored_stamps": str(self.ignored_stamps),
+            "age_s": "never" if self.last_received is None else f"{self.age(now):.3f}",
+            "timeout_s": f"{self.timeout:g}",
+        }
+        out.update({f"rejected_{k}": str(v) for k, v in sorted(self.rejected.items())})
+        return out
+
+    def reset(self) -> None:
+        self.last_stamp = None
+        self.last_received = None
+        self.last_outcome = None
+
+
+def _vec(x: Any, n: int) -> np.ndarray | None:
+    """``x`` as a finite float vector of length n, else None."""
+    try:
+        a = np.asarray(x, dtype=float).reshape(-1)
+    except (TypeError, ValueError, OverflowError):
+        return None
+    if a.shape != (n,) or not np.all(np.isfinite(a)):
+        return None
+    return a
+
+
+def _covariance_problem(cov: Any) -> str | None:
+    """None if the DVL covariance (3×3 or 9) allows the sample, else why not."""
+    if cov is None:
+        return None
+    try:
+        c = np.asarray(cov, dtype=float).reshape(-1)
+    except (TypeError, ValueError, OverflowError):
+        return "covariance is not numeric"
+    if c.shape != (9,):
+        return f"covariance must be 3×3 (9 values), got {c.size} values"
+    if np.any(np.isnan(c)):
+        return "covariance holds NaN"
+    if c[0] < 0.0:
+        return f"covariance[0] = {c[0]:g} < 0 marks the sample invalid (REP-145)"
+    return None
+
+
+class Supervisor:
+    """Validates and times the controller's inputs and decides what to command (see module docstring)."""
+
+    def __init__(
+        self,
+        array: UsblArray,
+        controller: HomingController,
+        params: SupervisorParams | None = None,
+        enabled: bool = True,
+    ) -> None:
+        """Bind the supervisor to an array and a controller.
+
+        ``array``: the USBL geometry the TDOAs refer to; ``controller``: the law (its gains are the
+        nominal ones); ``params``: validated here (raises :class:`~auv_homing_ros.errors.ConfigError`).
+        """
+        self.params = (params or SupervisorParams()).validated()
+        p = self.params
+        self.array = array
+        self.controller = controller
+        self.gains: ControlGains = controller.gains
+        self.checker = TdoaChecker(array, p.tdoa_check)
+        self.hold = DirectionHold(array.H_R, array.sound_speed, rotate=p.rotate_between_pings)
+        self.history = AttitudeHistory()
+        self.tdoa_in = _Stream("tdoa", p.tdoa_timeout)
+        self.ahrs_in = _Stream("ahrs", p.ahrs_timeout)
+        self.ground_in = _Stream("dvl_ground", p.dvl_ground_timeout)
+        self.water_in = _Stream("dvl_water", p.dvl_water_timeout)
+        self.range_in = _Stream("range", p.range_timeout)
+        self.enabled = enabled
+        self.state = HomingState.DISABLED if not enabled else HomingState.SAFE
+        self.reason = "no data yet"
+        self.state_since: float | None = None
+        self.transitions: Counter[str] = Counter()
+        self.commands = 0
+        self.nonfinite_commands = 0
+        self.last_fit: TdoaFit | None = None
+        self._clear_data()
+
+    # ---------------------------------------------------------------------------------------------
+    # State that depends on data
+
+    def _clear_data(self) -> None:
+        self.R: np.ndarray | None = None
+        self.omega: np.ndarray | None = None
+        self.v: np.ndarray | None = None
+        self.v_r: np.ndarray | None = None
+        self.range_m: float | None = None
+        self.current_I: np.ndarray | None = None
+        """Low-pass filtered current estimate in {I} [m/s] (None before the first one)."""
+        self._current_updated: float | None = None
+        self.arrival_reason: str | None = None
+        self.overflight_armed = False
+        self.behind_since: float | None = None
+        """Reception time of the first of the consecutive pings showing the pinger behind [s]."""
+        self.behind_last = 0.0
+        """Reception time of the latest of them [s]."""
+        self.hold.clear()
+        self.history.clear()
+
+    def reset(self) -> None:
+        """Forget every sample, stamp, estimate and the arrival latch (e.g. after a sim restart)."""
+        for s in self._streams():
+            s.reset()
+        self._clear_data()
+
+    def set_enabled(self, enabled: bool) -> None:
+        """Enable or disable homing. Re-enabling clears the arrival latch and the overflight arming."""
+        if enabled and not self.enabled:
+            self.arrival_reason = None
+            self.overflight_armed = False
+            self.behind_since = None
+        self.enabled = bool(enabled)
+
+    def _streams(self) -> tuple[_Stream, ...]:
+        return (self.tdoa_in, self.ahrs_in, self.ground_in, self.water_in, self.range_in)
+
+    # ---------------------------------------------------------------------------------------------
+    # Inputs
+
+    def on_tdoa(self, stamp: float, tdoa: Any, received: float | None = None) -> InputOutcome:
+        """One TDOA vector Δ (M,) [s] in the paper's pair order, stamped ``stamp`` [s]."""
+        bad = self.tdoa_in.admit(stamp)
+        return bad if bad is not None else self._ping(stamp, self.checker.tdoa(tdoa), received)
+
+    def on_arrivals(self, stamp: float, arrivals: Any, received: float | None = None) -> InputOutcome:
+        """One ping as arrival times (N,) [s], NaN for a hydrophone that did not detect it."""
+        bad = self.tdoa_in.admit(stamp)
+        return bad if bad is not None else self._ping(stamp, self.checker.arrivals(arrivals), received)
+
+    def _ping(self, stamp: float, fit: TdoaFit | TdoaRejection, received: float | None) -> InputOutcome:
+        if isinstance(fit, TdoaRejection):
+            return self.tdoa_in.reject(fit.reason.value, fit.detail)
+        rx = float(stamp) if received is None else float(received)
+        R_ping = self.history.rotation_at(float(stamp), self.params.attitude_max_gap)
+        if R_ping is None:
+            R_ping = self.R  # attitude at reception (None before the first AHRS sample: held)
+        self.hold.set_ping(fit.direction, R_ping)
+        self.last_fit = fit
+        d_x = float(fit.direction[0])
+        p = self.params
+        if not self.tdoa_in.fresh(rx):
+            self.behind_since = None  # "behind for a while" needs pings without a gap
+        if d_x >= p.overflight_arm_dx:
+            self.overflight_armed = True
+        if self.overflight_armed and d_x < p.overflight_dx:
+            if self.behind_since is None:
+                self.behind_since = rx
+            self.behind_last = rx
+        else:
+            self.behind_since = None
+        return self.tdoa_in.accept(stamp, rx)
+
+    def on_ahrs(self, stamp: float, q: Any, omega: Any, received: float | None = None) -> InputOutcome:
+        """Attitude ``q`` = [w, x, y, z] (Hamilton, {B}→{I} NED/FRD) and body rates ω (3,) [rad/s]."""
+        bad = self.ahrs_in.admit(stamp)
+        if bad is not None:
+            return bad
+        qa = _vec(q, 4)
+        if qa is None:
+            return self.ahrs_in.reject("invalid_quaternion", "quaternion is not 4 finite numbers")
+        with np.errstate(over="ignore"):
+            norm = float(np.linalg.norm(qa))
+        if abs(norm - 1.0) > self.params.quat_norm_tolerance:
+            return self.ahrs_in.reject(
+                "non_unit_quaternion",
+                f"‖q‖ = {norm:.4g}, more than {self.params.quat_norm_tolerance:g} from 1",
+            )
+        wa = _vec(omega, 3)
+        if wa is None:
+            return self.ahrs_in.reject("invalid_rate", "angular rate is not 3 finite numbers")
+        if not float(np.max(np.abs(wa))) <= self.params.max_rate:
+            return self.ahrs_in.reject(
+                "implausible_rate", f"a rate component exceeds {self.params.max_rate:g} rad/s"
+            )
+        qa = qa / norm
+        self.R = rot_from_quat(qa)
+        self.omega = wa
+        self.history.add(float(stamp), qa)
+        return self.ahrs_in.accept(stamp, float(stamp) if received is None else float(received))
+
+    def on_dvl(
+        self,
+        stamp: float,
+        v: Any,
+        v_r: Any,
+        v_cov: Any = None,
+        v_r_cov: Any = None,
+        received: float | None = None,
+    ) -> tuple[InputOutcome | None, InputOutcome | None]:
+        """A DVL sample: ``v`` over ground and ``v_r`` through water, body FRD [m/s] (None: absent).
+
+        Returns the outcomes (ground, water); None for an absent part. See :meth:`on_dvl_ground`.
+        """
+        g = None if v is None else self.on_dvl_ground(stamp, v, v_cov, received)
+        w = None if v_r is None else self.on_dvl_water(stamp, v_r, v_r_cov, received)
+        return g, w
+
+    def on_dvl_ground(
+        self, stamp: float, v: Any, cov: Any = None, received: float | None = None
+    ) -> InputOutcome:
+        """Velocity over ground (bottom track) ``v`` (3,) body FRD [m/s], optional 3×3 covariance."""
+        out = self._dvl(self.ground_in, stamp, v, cov, received)
+        if out.accepted:
+            self.v = _vec(v, 3)
+            self._update_current(float(stamp) if received is None else float(received))
+        return out
+
+    def on_dvl_water(
+        self, stamp: float, v_r: Any, cov: Any = None, received: float | None = None
+    ) -> InputOutcome:
+        """Velocity through water (water track) ``v_r`` (3,) body FRD [m/s], optional 3×3 covariance."""
+        out = self._dvl(self.water_in, stamp, v_r, cov, received)
+        if out.accepted:
+            self.v_r = _vec(v_r, 3)
+            self._update_current(float(stamp) if received is None else float(received))
+        return out
+
+    def _dvl(self, stream: _Stream, stamp: float, v: Any, cov: Any, received: float | None) -> InputOutcome:
+        bad = stream.admit(stamp)
+        if bad is not None:
+            return bad
+        va = _vec(v, 3)
+        if va is None:
+            return stream.reject("invalid_velocity", "velocity is not 3 finite numbers")
+        if not float(np.max(np.abs(va))) <= self.params.max_dvl_speed:
+            return stream.reject(
+                "implausible_velocity", f"a velocity component exceeds {self.params.max_dvl_speed:g} m/s"
+            )
+        problem = _covariance_problem(cov)
+        if problem is not None:
+            return stream.reject("invalid_covariance", problem)
+        return stream.accept(stamp, float(stamp) if received is None else float(received))
+
+    def _update_current(self, t: float) -> None:
+        """Low-pass the current R (v − v_r) in {I} when both tracks and the attitude are fresh."""
+        if not (self.ground_in.fresh(t) and self.water_in.fresh(t) and self.ahrs_in.fresh(t)):
+            return
+        assert self.v is not None and self.v_r is not None and self.R is not None
+        meas = self.R @ (self.v - self.v_r)
+        if not np.all(np.isfinite(meas)):  # pragma: no cover - inputs are bounded by validation
+            return
+        if self.current_I is None or self._current_updated is None:
+            self.current_I = meas
+        else:
+            dt = max(0.0, t - self._current_updated)
+            alpha = 1.0 - math.exp(-dt / self.params.current_filter_tau)
+            self.current_I = self.current_I + alpha * (meas - self.current_I)
+        self._current_updated = t
+
+    def on_range(self, stamp: float, range_m: Any, received: float | None = None) -> InputOutcome:
+        """Range array → pinger [m] (optional input, e.g. a transponder's two-way travel time)."""
+        bad = self.range_in.admit(stamp)
+        if bad is not None:
+            return bad
+        r = _vec(range_m, 1)
+        if r is None or r[0] < 0.0:
+            return self.range_in.reject("invalid_range", "range is not a finite number ≥ 0")
+        self.range_m = float(r[0])
+        return self.range_in.accept(stamp, float(stamp) if received is None else float(received))
+
+    # ---------------------------------------------------------------------------------------------
+    # Command
+
+    def _finish(
+        self, now: float, state: HomingState, reason: str, out: ControlOutput | None
+    ) -> tuple[np.ndarray, HomingState, ControlOutput | None]:
+        if state != self.state:
+            self.transitions[f"{self.state.value}->{state.value}"] += 1
+            self.state = state
+            self.state_since = now if math.isfinite(now) else None
+        self.reason = reason
+        self.commands += 1
+        tau = np.zeros(3) if out is None else np.asarray(out.tau, dtype=float).copy()
+        return tau, state, out
+
+    def command(self, now: float) -> tuple[np.ndarray, HomingState, ControlOutput | None]:
+        """The command at time ``now`` [s]: ``(tau, state, out)``.
+
+        ``tau`` (3,) = [τ_u N, τ_q N·m, τ_r N·m], always finite (zeros outside ``homing``/``degraded``);
+        ``out`` the law's :class:`~auv_homing_ros.core.control.ControlOutput`, or None when zeros.
+        """
+        SAFE = HomingState.SAFE
+        try:
+            now = float(now)
+        except (TypeError, ValueError):
+            now = math.nan
+        if not math.isfinite(now):
+            return self._finish(now, SAFE, "clock is not finite", None)
+        if not self.enabled:
+            return self._finish(now, HomingState.DISABLED, "disabled", None)
+        if self.arrival_reason is not None:
+            return self._finish(now, HomingState.ARRIVED, self.arrival_reason, None)
+        p = self.params
+        for stream in (self.ahrs_in, self.tdoa_in):
+            if not stream.fresh(now):
+                what = "no sample yet" if stream.last_received is None else f"age {stream.age(now):.2f} s"
+                return self._finish(now, SAFE, f"{stream.name} stale ({what} > {stream.timeout:g} s)", None)
+        R, omega = self.R, self.omega
+        assert R is not None and omega is not None
+
+        # Arrival.
+        range_fresh = self.range_m is not None and self.range_in.fresh(now)
+        if range_fresh and self.range_m is not None and self.range_m <= p.arrival_radius:
+            self.arrival_reason = f"arrived: range {self.range_m:.2f} m ≤ {p.arrival_radius:g} m"
+            return self._finish(now, HomingState.ARRIVED, self.arrival_reason, None)
+        behind_for = -1.0 if self.behind_since is None else self.behind_last - self.behind_since
+        if p.overflight_detection and behind_for >= p.overflight_time:
+            self.arrival_reason = (
+                f"arrived: overflight (pinger behind, d_x < {p.overflight_dx:g}, in every ping for "
+                f"{behind_for:.1f} s ≥ {p.overflight_time:g} s)"
+            )
+            return self._finish(now, HomingState.ARRIVED, self.arrival_reason, None)
+
+        # Velocities and the law to use.
+        gains = self.gains
+        notes: list[str] = []
+        ground, water = self.ground_in.fresh(now), self.water_in.fresh(now)
+        if ground and water:
+            v, v_r = self.v, self.v_r
+        elif water:
+            v_r = self.v_r
+            lost = self.ground_in.age(now)
+            if not gains.use_current:
+                v = v_r  # the Section IV law ignores v
+            elif self.current_I is not None and lost <= p.current_hold_timeout:
+                v = v_r + R.T @ self.current_I
+                notes.append(
+                    f"DVL bottom lock lost {lost:.1f} s: current from the filtered estimate "
+                    f"{np.array2string(self.current_I, precision=2)} m/s (NED)"
+                )
+            else:
+                gains = gains._replace(use_current=False)
+                v = v_r
+                why = "no current estimate" if self.current_I is None else f"> {p.current_hold_timeout:g} s"
+                notes.append(f"DVL bottom lock lost ({why}): Section IV law, current ignored")
+        elif ground and self.current_I is not None:
+            v = self.v
+            assert v is not None
+            v_r = v - R.T @ self.current_I
+            notes.append("DVL water track lost: v_r from ground velocity minus the current estimate")
+        else:
+            return self._finish(
+                now, SAFE, "DVL stale: no velocity through water (nor over ground + current)", None
+            )
+        assert v is not None and v_r is not None
+
+        if range_fresh and self.range_m is not None and self.range_m < p.slow_radius:
+            Vd = max(p.slow_min_speed, gains.Vd * self.range_m / p.slow_radius)
+            if Vd < gains.Vd:
+                gains = gains._replace(Vd=Vd)
+                notes.append(
+                    f"slowing down: range {self.range_m:.1f} m < {p.slow_radius:g} m, V_d = {Vd:.2f} m/s"
+                )
+
+        tdoa = self.hold.tdoa(R)
+        assert tdoa is not None  # a fresh TDOA stream has a ping
+        ctl = self.controller
+        if gains.Vd != self.gains.Vd or gains.use_current != self.gains.use_current:
+            ctl = HomingController(ctl.usbl, ctl.vehicle, gains, saturate=ctl.saturate)
+        try:
+            out = ctl.compute(tdoa, v, v_r, omega, R)
+        except (ValueError, TypeError, ArithmeticError) as exc:  # pragma: no cover - defensive
+            self.nonfinite_commands += 1
+            return self._finish(now, SAFE, f"the law failed: {exc}", None)
+        if not np.all(np.isfinite(out.tau)):
+            self.nonfinite_commands += 1
+            return self._finish(now, SAFE, "the law returned a non-finite command", None)
+        degraded = any(not n.startswith("slowing") for n in notes)
+        state = HomingState.DEGRADED if degraded else HomingState.HOMING
+        return self._finish(now, state, "; ".join(notes) or "homing", out)
+
+    # ---------------------------------------------------------------------------------------------
+    # Diagnostics
+
+    def diagnostics(self, now: float) -> list[DiagnosticEntry]:
+        """``/diagnostics`` entries (plain data): the homing state, each input, the TDOA fit, arrival."""
+        level = {
+            HomingState.HOMING: DiagLevel.OK,
+            HomingState.ARRIVED: DiagLevel.OK,
+            HomingState.DISABLED: DiagLevel.OK,
+            HomingState.DEGRADED: DiagLevel.WARN,
+            HomingState.SAFE: DiagLevel.ERROR,
+        }[self.state]
+        since = "-" if self.state_since is None else f"{self.state_since:.3f}"
+        entries = [
+            DiagnosticEntry(
+                "homing",
+                level,
+                f"{self.state.value}: {self.reason}",
+                {
+                    "state": self.state.value,
+                    "since_s": since,
+                    "commands": str(self.commands),
+                    "nonfinite_commands": str(self.nonfinite_commands),
+                    **{f"transitions_{k}": str(v) for k, v in sorted(self.transitions.items())},
+                },
+            )
+        ]
+        critical = {"tdoa": DiagLevel.ERROR, "ahrs": DiagLevel.ERROR}
+        for s in self._streams():
+            vals = s.values(now)
+            if s is self.tdoa_in:
+                vals.update({f"fit_{k}": str(v) for k, v in self.checker.counters().items()})
+                if self.last_fit is not None:
+                    vals["fit_residual_rms_us"] = f"{self.last_fit.residual_rms * 1e6:.2f}"
+                    vals["fit_pairs_used"] = str(self.last_fit.n_pairs_used)
+                    vals["fit_direction_norm"] = f"{self.last_fit.direction_norm:.4f}"
+            if s is self.ground_in and self.current_I is not None:
+                vals["current_estimate_ned"] = np.array2string(self.current_I, precision=3)
+            entries.append(self._stream_entry(s, now, critical.get(s.name, DiagLevel.WARN), vals))
+        arrival = (
+            self.arrival_reason
+            if self.arrival_reason is not None
+            else "overflight detection armed"
+            if self.overflight_armed
+            else "overflight detection not armed (pinger not yet seen ahead)"
+        )
+        entries.append(
+            DiagnosticEntry(
+                "arrival",
+                DiagLevel.OK,
+                arrival,
+                {"armed": str(self.overflight_armed), "behind_since_s": str(self.behind_since)},
+            )
+        )
+        return entries
+
+    def _stream_entry(
+        self, s: _Stream, now: float, stale_level: DiagLevel, vals: dict[str, str]
+    ) -> DiagnosticEntry:
+        if s is self.range_in and s.last_received is None:
+            return DiagnosticEntry(s.name, DiagLevel.OK, "no range received (optional input)", vals)
+        if not s.fresh(now):
+            what = "never received" if s.last_received is None else f"stale: age {s.age(now):.2f} s"
+            if s is self.ground_in:
+                what += " (bottom lock lost)"
+            return DiagnosticEntry(s.name, stale_level, f"{what} > timeout {s.timeout:g} s", vals)
+        last = s.last_outcome
+        if last is not None and not last.accepted:
+            return DiagnosticEntry(
+                s.name, DiagLevel.WARN, f"last sample rejected ({last.reason}): {last.detail}", vals
+            )
+        return DiagnosticEntry(s.name, DiagLevel.OK, "ok", vals)

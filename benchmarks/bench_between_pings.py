@@ -1,0 +1,108 @@
+"""Between pings: zero-order hold vs rotation by the attitude change (issue 5, item 3).
+
+Runs the paper's Section VI scenario (config/scenarios/paper_section6.yaml) with a ping every step
+(the continuous reference, 10 ms) and with 1 s and 2 s ping periods, each with (a) the plain
+zero-order hold of Δ and (b) the direction rotated between pings, and prints measured path length,
+arrival, closest approach and turn overshoot.
+
+Max dev: largest distance from the continuous run's position at the same instant [m].
+Turn overshoot: for yaw and pitch, the largest excursion beyond the settled value (median over
+40–80 % of the run) in the direction of the initial turn [deg], i.e. how far the turn goes past
+the heading/pitch it settles on. Usage::
+
+    python benchmarks/bench_between_pings.py [--scenario NAME] [--periods 1 2] [--set KEY=VALUE] [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from typing import Any
+
+import numpy as np
+
+from auv_homing_ros.core.run import initial_state, settings_of, truth_of
+from auv_homing_ros.core.scenario import Scenario, load_scenario
+from auv_homing_ros.core.sim_between_pings import BP_LOG_FIELDS, MODE_HOLD, MODE_ROTATE, run_between_pings
+
+
+def overshoot_deg(t: np.ndarray, angle: np.ndarray) -> float:
+    """Largest excursion past the settled angle in the direction of the initial turn [deg]."""
+    a = np.unwrap(angle)
+    n = len(a)
+    settled = float(np.median(a[int(0.4 * n) : int(0.8 * n)]))
+    sign = math.copysign(1.0, settled - a[0])
+    return float(np.degrees(max(0.0, float(np.max(sign * (a - settled))))))
+
+
+def run_case(scn: Scenario, ping_period: float | None, mode: int) -> dict[str, Any]:
+    cfg = settings_of(scn)
+    if ping_period is not None:
+        cfg = cfg._replace(ping_every=max(1, round(ping_period / cfg.dt)))
+    t0 = time.perf_counter()
+    log, n, arrived, t_arr, cpa, path = run_between_pings(
+        initial_state(scn), truth_of(scn), scn.array.model, scn.vehicle, scn.gains, cfg, mode
+    )
+    wall = time.perf_counter() - t0
+    cols = {name: log[:n, i] for i, name in enumerate(BP_LOG_FIELDS)}
+    return {
+        "xyz": np.stack([cols["x"], cols["y"], cols["z"]], axis=1),
+        "ping_period_s": cfg.ping_every * cfg.dt,
+        "mode": "hold" if mode == MODE_HOLD else "rotate",
+        "arrived": bool(arrived),
+        "t_arrival_s": float(t_arr) if arrived else None,
+        "cpa_m": float(cpa),
+        "path_length_m": float(path),
+        "yaw_overshoot_deg": overshoot_deg(cols["t"], cols["yaw"]),
+        "pitch_overshoot_deg": overshoot_deg(cols["t"], cols["pitch"]),
+        "max_abs_tau_r": float(np.max(np.abs(cols["tau_r"]))),
+        "wall_s": wall,
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scenario", default="paper_section6")
+    ap.add_argument("--periods", type=float, nargs="+", default=[1.0, 2.0])
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="scenario override")
+    ap.add_argument("--json", action="store_true", help="print the rows as JSON")
+    args = ap.parse_args(argv)
+    scn = load_scenario(args.scenario, overrides=args.set)
+    rows = [run_case(scn, None, MODE_HOLD)]
+    rows[0]["mode"] = "continuous"
+    for period in args.periods:
+        for mode in (MODE_HOLD, MODE_ROTATE):
+            rows.append(run_case(scn, period, mode))
+    ref = rows[0]
+    for r in rows:
+        r["path_excess_m"] = r["path_length_m"] - ref["path_length_m"]
+        k = min(len(r["xyz"]), len(ref["xyz"]))  # same log period: rows are the same instants
+        r["max_deviation_m"] = float(np.max(np.linalg.norm(r["xyz"][:k] - ref["xyz"][:k], axis=1)))
+    for r in rows:
+        del r["xyz"]
+    if args.json:
+        print(json.dumps(rows, indent=2))
+        return 0
+    extra = f" ({', '.join(args.set)})" if args.set else ""
+    print(f"scenario {args.scenario}{extra}: dt {settings_of(scn).dt} s; first row = ping every step")
+    head = (
+        f"{'ping s':>7} {'mode':>10} {'arrived':>7} {'t_arr s':>8} {'cpa m':>6} {'path m':>9} "
+        f"{'Δpath m':>8} {'max dev m':>9} {'yaw os°':>8} {'pitch os°':>9} {'max|τr|':>8}"
+    )
+    print(head)
+    for r in rows:
+        t_arr = f"{r['t_arrival_s']:.2f}" if r["t_arrival_s"] is not None else "-"
+        print(
+            f"{r['ping_period_s']:7.2f} {r['mode']:>10} {r['arrived']!s:>7} {t_arr:>8} {r['cpa_m']:6.2f} "
+            f"{r['path_length_m']:9.2f} {r['path_excess_m']:+8.2f} {r['max_deviation_m']:9.3f} "
+            f"{r['yaw_overshoot_deg']:8.3f} "
+            f"{r['pitch_overshoot_deg']:9.3f} {r['max_abs_tau_r']:8.2f}"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
