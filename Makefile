@@ -45,3 +45,4 @@ bench: $(STAMP)  ## run the benchmark suite and write BENCHMARKS.md
 clean:  ## remove build products and outputs (keeps .venv)
 	rm -rf build install log out .pytest_cache .mypy_cache .ruff_cache
 	find auv_homing_ros -name "*.nbi" -delete -o -name "*.nbc" -delete
+	rm -rf "$${XDG_CACHE_HOME:-$$HOME/.cache}/auv_homing_ros/numba"
