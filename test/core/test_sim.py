@@ -104,3 +104,10 @@ def test_same_seed_same_run_and_noise_matters() -> None:
     c = run("usbl.toa_noise_std=5e-6", "usbl.ping_period=1.0", "scenario.duration=100", "scenario.seed=2")
     np.testing.assert_array_equal(a.log["x"], b.log["x"])
     assert not np.array_equal(a.log["x"], c.log["x"])
+
+
+def test_realistic_sensors_scenario_arrives() -> None:
+    """The shipped scenario with sampled, noisy sensors (1 s pings, 10 Hz DVL, noise, dropouts)."""
+    r = simulate(load_scenario("realistic_sensors"))
+    assert r.arrived and r.cpa <= 1.0
+    assert r.path_length <= 1.07 * r.straight_distance
