@@ -21,14 +21,15 @@ def _numba_cache_dir() -> Path:
         digest.update(path.read_bytes())
     root = os.environ.get("AUV_HOMING_NUMBA_CACHE")
     if root is None:
-        root = str(Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "auv_homing_ros" / "numba")
+        cache_home = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+        root = str(cache_home / "auv_homing_ros" / "numba")
     return Path(root) / digest.hexdigest()[:16]
 
 
 def _configure_numba_cache() -> None:
     import numba
 
-    numba.config.CACHE_DIR = str(_numba_cache_dir())
+    numba.config.CACHE_DIR = str(_numba_cache_dir())  # type: ignore[attr-defined]
 
 
 _configure_numba_cache()

@@ -1,0 +1,99 @@
+"""The ROS figures, measured by the scripts of the ROS and MCAP engineers in ``benchmarks/``.
+
+``benchmarks/bench_ros.py`` (controller latency against a bare rclpy round trip, SIL real-time
+factor with and without recording) and ``benchmarks/bench_recorder.py`` (recorder messages/s
+without loss) run as subprocesses with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and
+``ROS_DOMAIN_ID=63`` (a private domain). The contract with the scripts, kept tolerant:
+
+- if the last stdout line that starts with ``BENCH_JSON `` holds a JSON object, its figures are
+  used: ``{"figures": [{"name": ..., "unit": ..., "median": ..., "p99": ..., "min": ..., "max": ...,
+  "n": ..., "baseline": {"name": ..., "median": ..., "p99": ...}, "target": ..., "met": true/false,
+  "note": ...}, ...]}`` (every key but ``name`` optional), or a flat ``{"name": number, ...}``;
+- otherwise the script's own stdout (its printed table of measured numbers) is quoted verbatim;
+- a missing script is reported "not measured (script missing)"; with ``--quick`` the scripts are
+  not run ("not measured (--quick)") because they take minutes of real time.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+__all__ = ["EXTERNAL_SCRIPTS", "parse_bench_output", "run_external"]
+
+#: Script (relative to the repository root) → what it measures.
+EXTERNAL_SCRIPTS = {
+    "benchmarks/bench_ros.py": "through ROS: controller latency (median, p99) vs bare rclpy round trip; "
+    "SIL real-time factor with and without recording",
+    "benchmarks/bench_recorder.py": "recorder: messages per second without loss",
+}
+
+
+def parse_bench_output(stdout: str) -> list[dict[str, Any]] | None:
+    """The figures of the last ``BENCH_JSON {...}`` line, normalised to a list of dicts; None if absent."""
+    for line in reversed(stdout.splitlines()):
+        if not line.startswith("BENCH_JSON "):
+            continue
+        try:
+            data = json.loads(line[len("BENCH_JSON ") :])
+        except json.JSONDecodeError:
+            return None
+        if isinstance(data, dict) and isinstance(data.get("figures"), list):
+            return [f if isinstance(f, dict) else {"name": str(f)} for f in data["figures"]]
+        if isinstance(data, dict):
+            return [
+                dict(v, name=k) if isinstance(v, dict) else {"name": k, "median": v} for k, v in data.items()
+            ]
+        return None
+    return None
+
+
+def run_external(root: Path, quick: bool, timeout_s: float = 1200.0) -> dict[str, Any]:
+    """Run each script of :data:`EXTERNAL_SCRIPTS` under ``root``; status, figures or raw output."""
+    out: dict[str, Any] = {}
+    for rel, what in EXTERNAL_SCRIPTS.items():
+        path = root / rel
+        entry: dict[str, Any] = {"measures": what}
+        if not path.is_file():
+            entry["status"] = "not measured (script missing)"
+        elif quick:
+            entry["status"] = "not measured (--quick; `auv-homing bench` runs it)"
+        else:
+            env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID="63")
+            env.pop("ROS_LOCALHOST_ONLY", None)
+            env.setdefault("AMENT_PREFIX_PATH", sys.prefix)
+            t0 = time.perf_counter()
+            try:
+                proc = subprocess.run(
+                    [sys.executable, str(path)],
+                    capture_output=True,
+                    text=True,
+                    env=env,
+                    cwd=root,
+                    timeout=timeout_s,
+                    check=False,
+                )
+            except subprocess.TimeoutExpired:
+                entry["status"] = f"not measured (timed out after {timeout_s:.0f} s)"
+                out[rel] = entry
+                continue
+            entry["wall_s"] = time.perf_counter() - t0
+            figures = parse_bench_output(proc.stdout)
+            if proc.returncode != 0:
+                entry["status"] = f"failed (exit {proc.returncode})"
+                entry["stderr_tail"] = proc.stderr.strip()[-800:]
+            elif figures is not None:
+                entry["status"] = "measured"
+                entry["figures"] = figures
+            else:
+                entry["status"] = "measured (no BENCH_JSON line: the script's output is quoted)"
+            entry["stdout"] = "\n".join(
+                ln for ln in proc.stdout.splitlines() if not ln.startswith("BENCH_JSON ")
+            )
+        out[rel] = entry
+    return out

@@ -1,0 +1,107 @@
+"""Figures of a Monte Carlo campaign: histograms of the per-run figures and a trajectory overlay.
+
+Input: a :class:`~auv_homing_ros.core.campaign.CampaignResult`. Headless (matplotlib ``Figure``
+objects, Agg canvas; pyplot is never imported). Positions are NED [m]; the top view draws north up
+and east to the right, the side view depth increasing downwards.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import LineCollection
+from matplotlib.figure import Figure
+
+from auv_homing_ros.core.campaign import CampaignResult
+
+__all__ = ["plot_campaign"]
+
+
+def _save(fig: Figure, path: Path) -> Path:
+    FigureCanvasAgg(fig)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    return path
+
+
+def _hist(ax: object, values: np.ndarray, label: str, marker: float | None = None) -> None:
+    values = values[np.isfinite(values)]
+    if values.size == 0:
+        ax.text(0.5, 0.5, "no run", ha="center", va="center", transform=ax.transAxes)  # type: ignore[attr-defined]
+    else:
+        bins = max(5, min(50, int(np.sqrt(values.size)) * 2))
+        ax.hist(values, bins=bins, color="tab:blue", alpha=0.8)  # type: ignore[attr-defined]
+        ax.axvline(float(np.median(values)), color="k", lw=1, label="median")  # type: ignore[attr-defined]
+        ax.axvline(float(np.percentile(values, 95)), color="k", lw=1, ls="--", label="p95")  # type: ignore[attr-defined]
+    if marker is not None:
+        ax.axvline(marker, color="tab:red", lw=1, ls=":", label="arrival radius")  # type: ignore[attr-defined]
+    ax.set_xlabel(label)  # type: ignore[attr-defined]
+    ax.set_ylabel("runs")  # type: ignore[attr-defined]
+
+
+def plot_campaign(result: CampaignResult, out_dir: str | Path) -> list[Path]:
+    """Write ``histograms.png`` and ``trajectories.png`` into ``out_dir``; return their paths.
+
+    Histograms (with median and p95): closest approach [m], time to arrive [s] and path over
+    straight distance (arrived runs), and the per-run peaks |τ_u| [N], |τ_q|, |τ_r| [N·m].
+    Overlay: every kept (decimated) trajectory, top view (y east, x north) and side view (horizontal
+    distance from the start, depth), with the starts and the pinger(s).
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    arrived = result.column("arrived") > 0.5
+    ratio = result.column("path_length") / result.straight
+    radius = float(result.spec.base["scenario"]["arrival_radius"])
+    stats = result.statistics()
+    title = (
+        f"{stats['runs']} runs of {Path(result.spec.source).name}: "
+        f"{stats['success_rate'] * 100:.1f} % within {radius:g} m"
+    )
+
+    fig = Figure(figsize=(12, 7))
+    axes = fig.subplots(2, 3)
+    _hist(axes[0, 0], result.column("cpa"), "closest approach [m]", radius)
+    _hist(axes[0, 1], result.column("t_arrival")[arrived], "time to arrive [s]")
+    _hist(axes[0, 2], ratio[arrived], "path length / straight distance")
+    _hist(axes[1, 0], result.column("peak_tau_u"), "peak |τ_u| [N]")
+    _hist(axes[1, 1], result.column("peak_tau_q"), "peak |τ_q| [N·m]")
+    _hist(axes[1, 2], result.column("peak_tau_r"), "peak |τ_r| [N·m]")
+    axes[0, 0].legend(fontsize=7)
+    fig.suptitle(title)
+    paths = [_save(fig, out / "histograms.png")]
+
+    fig = Figure(figsize=(12, 6))
+    top, side = fig.subplots(1, 2)
+    tops, sides, colours = [], [], []
+    for i, tr in enumerate(result.trajectories):
+        if tr.shape[0] < 2:
+            continue
+        xyz = tr[:, 1:4].astype(float)
+        tops.append(np.c_[xyz[:, 1], xyz[:, 0]])
+        horiz = np.hypot(xyz[:, 0] - xyz[0, 0], xyz[:, 1] - xyz[0, 1])
+        sides.append(np.c_[horiz, xyz[:, 2]])
+        colours.append("tab:blue" if arrived[i] else "tab:red")
+    alpha = float(np.clip(20.0 / max(1, len(tops)), 0.05, 0.8))
+    top.add_collection(LineCollection(tops, colors=colours, linewidths=0.7, alpha=alpha))
+    side.add_collection(LineCollection(sides, colors=colours, linewidths=0.7, alpha=alpha))
+    starts = np.array([t[0, 1:4] for t in result.trajectories if t.shape[0]])
+    pinger = np.array(result.spec.base["scenario"]["target_position"], dtype=float)
+    if starts.size:
+        top.scatter(starts[:, 1], starts[:, 0], s=6, color="tab:green", label="start", zorder=3)
+    top.scatter([pinger[1]], [pinger[0]], marker="*", s=140, color="k", label="pinger (base)", zorder=4)
+    top.set_xlabel("y east [m]")
+    top.set_ylabel("x north [m]")
+    top.set_aspect("equal", adjustable="datalim")
+    top.autoscale_view()
+    top.legend(fontsize=8, loc="best")
+    top.set_title("top view (blue: arrived, red: not)")
+    side.set_xlabel("horizontal distance from the start [m]")
+    side.set_ylabel("depth z [m]")
+    side.autoscale_view()
+    side.invert_yaxis()
+    side.set_title("side view")
+    fig.suptitle(title + f" (trajectories decimated, {len(tops)} shown)")
+    paths.append(_save(fig, out / "trajectories.png"))
+    return paths

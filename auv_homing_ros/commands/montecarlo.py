@@ -1,0 +1,149 @@
+"""``auv-homing montecarlo``: a Monte Carlo campaign of the batched simulation.
+
+``auv-homing montecarlo SCENARIO.yaml --runs N [--set ...] [--vary KEY=DIST ...] [--workers K]
+[--scheduler ADDRESS] [--json] [--plot DIR]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from typing import Any
+
+from auv_homing_ros.commands.simulate import add_scenario_arguments
+from auv_homing_ros.core.campaign import (
+    VARY_GRAMMAR,
+    CampaignResult,
+    Progress,
+    make_campaign,
+    peak_rss_bytes,
+    run_campaign,
+)
+from auv_homing_ros.errors import ConfigError
+
+_EPILOG = (
+    VARY_GRAMMAR
+    + """
+
+Examples:
+  auv-homing montecarlo paper_section6 --runs 1000 --workers 2 \\
+      --vary 'scenario.current=circle(1.0)' --vary 'scenario.start_rpy_deg[2]=angle()' \\
+      --vary 'usbl.toa_noise_std=loguniform(2.6e-7,5e-6)' --plot out/mc
+  auv-homing montecarlo paper_section6 --runs 200 --scheduler tcp://10.0.0.5:8786 --json
+
+A run "arrives" when the USBL array centre comes closer to the pinger than scenario.arrival_radius
+(the run then stops; its closest approach is below the radius). Run i depends only on --seed and
+i: re-run it alone with the --set arguments that --json lists for the first failed runs
+("rerun_not_arrived"). Quote DISTs in the shell: they contain parentheses."""
+)
+
+
+def _json_safe(obj: Any) -> Any:
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, dict):
+        return {k: _json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_json_safe(v) for v in obj]
+    return obj
+
+
+def _fmt(stats: dict[str, float | None], unit: str, digits: int = 3) -> str:
+    if stats["median"] is None:
+        return "n/a (no run)"
+    return "  ".join(f"{k} {v:.{digits}f}{unit}" for k, v in stats.items() if v is not None)
+
+
+def human_report(result: CampaignResult) -> str:
+    """A short table for a person (``--json`` gives the same numbers and more)."""
+    rep = result.report()
+    s = rep["statistics"]
+    t = rep["timing"]
+    lines = [
+        f"campaign: {s['runs']} runs of {rep['scenario']}  seed {rep['seed']}",
+        *(f"  vary {v}" for v in rep["vary"]),
+        f"success rate: {s['success_rate'] * 100:.1f} % "
+        f"({s['arrived']}/{s['runs']} within the arrival radius)",
+        f"closest approach: {_fmt(s['closest_approach_m'], ' m')}",
+        f"time to arrive: {_fmt(s['time_to_arrive_s'], ' s', 1)}",
+        f"path / straight distance: {_fmt(s['path_over_straight'], '', 4)}",
+        f"peak |tau_u|: {_fmt(s['peak_inputs']['tau_u_N'], ' N', 1)}",
+        f"peak |tau_q|: {_fmt(s['peak_inputs']['tau_q_Nm'], ' N m', 1)}",
+        f"peak |tau_r|: {_fmt(s['peak_inputs']['tau_r_Nm'], ' N m', 1)}",
+        f"wall time: {t['wall_s']:.1f} s "
+        f"({t['runs_per_s']:.2f} runs/s, {t['backend']}, {t['workers']} worker(s))",
+    ]
+    if s["not_arrived_runs"]:
+        lines.append(f"not arrived (first {len(s['not_arrived_runs'])}): {s['not_arrived_runs']}")
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Draw, run and summarise the campaign; exit 0 when it ran (whatever its success rate)."""
+    if args.runs is None:
+        raise ConfigError("--runs: required (the number of runs)")
+    spec = make_campaign(args.scenario, args.runs, args.overrides, args.vary, args.seed)
+    progress = Progress(spec.runs, sys.stderr, enabled=True if args.progress else None)
+    result = run_campaign(
+        spec,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        batch_size=args.batch,
+        keep_trajectories=bool(args.plot),
+        progress=progress,
+    )
+    report = result.report()
+    report["rerun_not_arrived"] = {
+        str(i): spec.run_overrides(i) for i in report["statistics"]["not_arrived_runs"][:10]
+    }
+    if args.plot:
+        from auv_homing_ros.campaign_plots import plot_campaign
+
+        written = [str(p) for p in plot_campaign(result, args.plot)]
+        report["plots"] = written
+        report["memory"]["main_peak_rss_with_plots_mib"] = peak_rss_bytes() / 2**20
+        if not args.json:
+            print("plots: " + ", ".join(written), file=sys.stderr)
+    if args.json:
+        print(json.dumps(_json_safe(report)))
+    else:
+        print(human_report(result))
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add the ``montecarlo`` sub-command."""
+    p = sub.add_parser(
+        "montecarlo",
+        help="Monte Carlo campaign: many runs with varied parameters, statistics and plots",
+        description=__doc__,
+        epilog=_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    add_scenario_arguments(p)
+    p.add_argument("--runs", type=int, metavar="N", help="number of runs (required)")
+    p.add_argument(
+        "--vary",
+        action="append",
+        default=[],
+        metavar="KEY=DIST",
+        help="vary a key from a distribution (below)",
+    )
+    p.add_argument("--seed", type=int, help="campaign seed (default: the scenario's scenario.seed)")
+    p.add_argument("--workers", type=int, default=1, metavar="K", help="local worker processes (default 1)")
+    p.add_argument(
+        "--scheduler", metavar="ADDRESS", help="run the batches on this Dask scheduler (tcp://host:port)"
+    )
+    p.add_argument(
+        "--batch", type=int, metavar="B", help="runs per batch (default: min(50, runs/(4 workers)))"
+    )
+    p.add_argument("--json", action="store_true", help="print one JSON object with the same numbers and more")
+    p.add_argument(
+        "--plot", metavar="DIR", help="write histograms and the trajectory overlay as PNGs into DIR"
+    )
+    p.add_argument(
+        "--progress", action="store_true", help="show progress on stderr even when it is not a terminal"
+    )
+    p.set_defaults(func=run)
