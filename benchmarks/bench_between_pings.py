@@ -26,7 +26,9 @@ import numpy as np
 
 from auv_homing_ros.core.run import initial_state, settings_of, truth_of
 from auv_homing_ros.core.scenario import Scenario, load_scenario
-from auv_homing_ros.core.sim_between_pings import BP_LOG_FIELDS, MODE_HOLD, MODE_ROTATE, run_between_pings
+from auv_homing_ros.core.sim import BETWEEN_PINGS_HOLD as MODE_HOLD
+from auv_homing_ros.core.sim import BETWEEN_PINGS_ROTATE as MODE_ROTATE
+from auv_homing_ros.core.sim import LOG_FIELDS, run_closed_loop
 
 
 def overshoot_deg(t: np.ndarray, angle: np.ndarray) -> float:
@@ -43,11 +45,12 @@ def run_case(scn: Scenario, ping_period: float | None, mode: int) -> dict[str, A
     if ping_period is not None:
         cfg = cfg._replace(ping_every=max(1, round(ping_period / cfg.dt)))
     t0 = time.perf_counter()
-    log, n, arrived, t_arr, cpa, path = run_between_pings(
-        initial_state(scn), truth_of(scn), scn.array.model, scn.vehicle, scn.gains, cfg, mode
+    cfg = cfg._replace(between_pings=mode)
+    log, _, n, arrived, t_arr, cpa, _, path = run_closed_loop(
+        initial_state(scn), truth_of(scn), scn.array.model, scn.vehicle, scn.gains, cfg
     )
     wall = time.perf_counter() - t0
-    cols = {name: log[:n, i] for i, name in enumerate(BP_LOG_FIELDS)}
+    cols = {name: log[:n, i] for i, name in enumerate(LOG_FIELDS)}
     return {
         "xyz": np.stack([cols["x"], cols["y"], cols["z"]], axis=1),
         "ping_period_s": cfg.ping_every * cfg.dt,

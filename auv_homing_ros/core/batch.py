@@ -8,13 +8,11 @@ rotations, ``v_meas``/``v_r_meas``/``omega_meas`` (B, 3) the held DVL and AHRS s
 advances every active run by ``sweep_steps`` integration steps (1: strict lock-step), so all runs
 move through simulated time together and a run that has arrived stops costing anything.
 
-There is ONE implementation of each equation: a run's step calls the same compiled functions as
-:func:`~auv_homing_ros.core.sim.run_closed_loop` — :func:`~auv_homing_ros.core.sim.measure_tdoa`
-(spherical-wave TOA truth, noise, quantization), :func:`~auv_homing_ros.core.control.homing_law`
-(eqs. 6/7 and 11/13), :func:`~auv_homing_ros.core.sim.rk4_step` (eq. 10) and
-:func:`~auv_homing_ros.core.sim.array_centre` — with the same sensor schedule and the same order of
-random draws, so a run of the batch reproduces the single run with the same seed (a test checks
-1e-9 relative; in practice the results are bit-identical).
+There is ONE implementation of each equation and of the step: a run's step is the same compiled
+:func:`~auv_homing_ros.core.sim.sense_and_control` (sensor schedule, holds, order of random draws,
+the law of eqs. 6/7 and 11/13) and :func:`~auv_homing_ros.core.sim.rk4_step` (eq. 10) that
+:func:`~auv_homing_ros.core.sim.run_closed_loop` uses, so a run of the batch reproduces the single
+run with the same seed (a test checks 1e-9 relative; in practice the results are bit-identical).
 
 Random numbers: the single run seeds numba's (thread-local, Mersenne-Twister) ``np.random`` with
 ``cfg.seed`` and then draws in a fixed order. Here each run owns a copy of that generator state
@@ -30,7 +28,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from llvmlite import ir
@@ -41,15 +39,16 @@ from numba.cpython import randomimpl
 from numba.extending import intrinsic
 from numba.typed import List
 
-from auv_homing_ros.core.control import ControlGains, homing_law
-from auv_homing_ros.core.geometry import matvec, rot_from_quat
+from auv_homing_ros.core.control import ControlGains
 from auv_homing_ros.core.scenario import Scenario
 from auv_homing_ros.core.sim import (
+    Held,
     SimSettings,
     SimTruth,
     array_centre,
-    measure_tdoa,
+    first_ping,
     rk4_step,
+    sense_and_control,
 )
 from auv_homing_ros.core.usbl import UsblModel
 from auv_homing_ros.core.vehicle import VehicleParams
@@ -155,27 +154,64 @@ def _uses_rng(cfg: SimSettings) -> bool:
     )
 
 
+class BatchBuffers(NamedTuple):
+    """Every run's state and holds, with a leading batch axis (B)."""
+
+    x: np.ndarray  # (B, 13) plant state [p, q, v_r, ω]
+    tdoa: np.ndarray  # (B, M)  \
+    meas: np.ndarray  # (B, 9)   |
+    d_ping: np.ndarray  # (B, 3)  | per run, the fields of sim.Held
+    R_ping: np.ndarray  # (B, 3, 3)|
+    tau: np.ndarray  # (B, 3)    |
+    z1: np.ndarray  # (B, M)     |
+    aux: np.ndarray  # (B, 5)   /
+    rng: np.ndarray  # (B, _RNG_STATE_BYTES) each run's generator state
+    summary: np.ndarray  # (B, len(SUMMARY_FIELDS))
+    traj: np.ndarray  # (B, cap, 4) decimated t, x, y, z
+    n_traj: np.ndarray  # (B,) rows of traj in use
+
+
 @njit(cache=True, error_model="numpy")
-def _start_run(
-    i: int,
-    x: np.ndarray,
-    tdoa: np.ndarray,
-    rng: np.ndarray,
-    summary: np.ndarray,
-    truth: SimTruth,
-    cfg: SimSettings,
-) -> None:
+def _allocate(x0: np.ndarray, m: int, n_traj_cap: int) -> BatchBuffers:
+    b = x0.shape[0]
+    R_ping = np.zeros((b, 3, 3))
+    for i in range(b):
+        R_ping[i] = np.eye(3)
+    return BatchBuffers(
+        x0.copy(),
+        np.zeros((b, m)),
+        np.zeros((b, 9)),
+        np.zeros((b, 3)),
+        R_ping,
+        np.zeros((b, 3)),
+        np.zeros((b, m)),
+        np.zeros((b, 5)),
+        np.zeros((b, _RNG_STATE_BYTES), dtype=np.uint8),
+        np.empty((b, len(SUMMARY_FIELDS))),
+        np.full((b, n_traj_cap, 4), np.nan),
+        np.zeros(b, dtype=np.int64),
+    )
+
+
+@njit(cache=True, error_model="numpy")
+def _held(buf: BatchBuffers, i: int) -> Held:
+    """Run ``i``'s holds as the :class:`~auv_homing_ros.core.sim.Held` the shared step updates (views)."""
+    return Held(buf.tdoa[i], buf.meas[i], buf.d_ping[i], buf.R_ping[i], buf.tau[i], buf.z1[i], buf.aux[i])
+
+
+@njit(cache=True, error_model="numpy")
+def _start_run(i: int, buf: BatchBuffers, truth: SimTruth, usbl: UsblModel, cfg: SimSettings) -> None:
     """Seed run ``i``'s generator and take its first ping, as :func:`run_closed_loop` does before its loop."""
-    np.random.seed(cfg.seed)
-    tdoa[i] = measure_tdoa(x[i], truth, cfg.toa_noise_std, cfg.toa_quantization)
-    _rng_save(rng[i])
-    summary[i, _S_ARRIVED] = 0.0
-    summary[i, _S_T_ARR] = np.nan
-    summary[i, _S_CPA] = np.inf
-    summary[i, _S_T_CPA] = 0.0
-    summary[i, _S_PATH] = 0.0
-    summary[i, _S_T_END] = 0.0
-    summary[i, _S_PEAK : _S_PEAK + 3] = 0.0
+    first_ping(buf.x[i], truth, usbl, cfg, _held(buf, i))
+    _rng_save(buf.rng[i])
+    s = buf.summary[i]
+    s[_S_ARRIVED] = 0.0
+    s[_S_T_ARR] = np.nan
+    s[_S_CPA] = np.inf
+    s[_S_T_CPA] = 0.0
+    s[_S_PATH] = 0.0
+    s[_S_T_END] = 0.0
+    s[_S_PEAK : _S_PEAK + 3] = 0.0
 
 
 @njit(cache=True, error_model="numpy")
@@ -183,17 +219,7 @@ def _advance_run(
     i: int,
     k0: int,
     k1: int,
-    x: np.ndarray,
-    tau: np.ndarray,
-    tdoa: np.ndarray,
-    v_meas: np.ndarray,
-    v_r_meas: np.ndarray,
-    omega_meas: np.ndarray,
-    R_meas: np.ndarray,
-    rng: np.ndarray,
-    summary: np.ndarray,
-    traj: np.ndarray,
-    n_traj: np.ndarray,
+    arrays: tuple[np.ndarray, ...],
     truth: SimTruth,
     usbl: UsblModel,
     veh: VehicleParams,
@@ -203,54 +229,35 @@ def _advance_run(
 ) -> bool:
     """Advance run ``i`` over steps ``k0 ≤ k < k1``; False once it has arrived or reached its limit.
 
-    The step body is :func:`~auv_homing_ros.core.sim.run_closed_loop`'s, statement for statement
-    (sensor schedule, zero-order holds, draw order), with the full log replaced by the summary row
-    and the decimated trajectory.
+    Each step is :func:`~auv_homing_ros.core.sim.sense_and_control` (the shared sensor schedule, holds,
+    draw order and law) then :func:`~auv_homing_ros.core.sim.rk4_step`, as in
+    :func:`~auv_homing_ros.core.sim.run_closed_loop`; the full log is replaced by the summary row and
+    the decimated trajectory. ``arrays`` are the fields of :class:`BatchBuffers`, passed as a plain
+    tuple (numba's parallel lowering cannot pass a named tuple into a ``prange`` body).
     """
+    buf = BatchBuffers(*arrays)
     random = _uses_rng(cfg)
     if random:
-        _rng_load(rng[i])
-    s = summary[i]
+        _rng_load(buf.rng[i])
+    held = _held(buf, i)
+    s = buf.summary[i]
     alive = True
     for k in range(k0, k1):
         t = k * cfg.dt
-        xi = x[i]
-        R_true = rot_from_quat(xi[3:7])
-        # Sensors (zero-order hold between samples).
-        if k % cfg.dvl_every == 0:
-            v_r_meas[i] = xi[7:10]
-            v_meas[i] = xi[7:10] + matvec(R_true.T, truth.v_c_I)
-            if cfg.dvl_noise_std > 0.0:
-                v_r_meas[i] += cfg.dvl_noise_std * np.random.standard_normal(3)
-                v_meas[i] += cfg.dvl_noise_std * np.random.standard_normal(3)
-        if (
-            k % cfg.ping_every == 0
-            and k > 0
-            and (cfg.ping_dropout == 0.0 or np.random.random() >= cfg.ping_dropout)
-        ):
-            tdoa[i] = measure_tdoa(xi, truth, cfg.toa_noise_std, cfg.toa_quantization)
-        if k % cfg.ahrs_every == 0:
-            R_meas[i] = R_true
-            omega_meas[i] = xi[10:13]
-            if cfg.gyro_noise_std > 0.0:
-                omega_meas[i] += cfg.gyro_noise_std * np.random.standard_normal(3)
-            cmd = homing_law(tdoa[i], v_meas[i], v_r_meas[i], omega_meas[i], R_meas[i], usbl, veh, gains)[0]
-            if cfg.saturate:
-                cmd = np.minimum(np.maximum(cmd, -veh.limits), veh.limits)
-            tau[i] = cmd
+        xi = buf.x[i]
+        if sense_and_control(k, xi, truth, usbl, veh, gains, cfg, held):
             for a in range(3):
-                s[_S_PEAK + a] = max(s[_S_PEAK + a], abs(cmd[a]))
-
+                s[_S_PEAK + a] = max(s[_S_PEAK + a], abs(held.tau[a]))
         centre = array_centre(xi, truth.offset)
         rng_m = np.sqrt(np.sum((truth.pinger - centre) ** 2))
         if rng_m < s[_S_CPA]:
             s[_S_CPA] = rng_m
             s[_S_T_CPA] = t
         if k % traj_every == 0 or rng_m < cfg.arrival_radius or k == cfg.n_steps:
-            row = traj[i, n_traj[i]]
+            row = buf.traj[i, buf.n_traj[i]]
             row[0] = t
             row[1:4] = xi[0:3]
-            n_traj[i] += 1
+            buf.n_traj[i] += 1
         s[_S_T_END] = t
         if rng_m < cfg.arrival_radius:
             s[_S_ARRIVED] = 1.0
@@ -260,12 +267,22 @@ def _advance_run(
         if k == cfg.n_steps:
             alive = False
             break
-        x_next = rk4_step(xi, tau[i], cfg.dt, truth.v_c_I, veh)
+        x_next = rk4_step(xi, held.tau, cfg.dt, truth.v_c_I, veh)
         s[_S_PATH] += np.sqrt(np.sum((x_next[0:3] - xi[0:3]) ** 2))
-        x[i] = x_next
+        buf.x[i] = x_next
     if random:
-        _rng_save(rng[i])
+        _rng_save(buf.rng[i])
     return alive
+
+
+@njit(cache=True, error_model="numpy")
+def _start_all(buf: BatchBuffers, truths: Any, usbls: Any, cfgs: Any) -> int:
+    """Start every run; return the longest run's step count (+1)."""
+    k_max = 0
+    for i in range(buf.x.shape[0]):
+        _start_run(i, buf, truths[i], usbls[i], cfgs[i])
+        k_max = max(k_max, cfgs[i].n_steps + 1)
+    return k_max
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
@@ -281,39 +298,21 @@ def _run_batch_serial(
     sweep_steps: int,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """All runs of the batch, one sweep of ``sweep_steps`` steps at a time, runs in order."""
-    b = x0.shape[0]
-    m = truths[0].pairs.shape[0]
-    x = x0.copy()
-    tau = np.zeros((b, 3))
-    tdoa = np.zeros((b, m))
-    v_meas = np.zeros((b, 3))
-    v_r_meas = np.zeros((b, 3))
-    omega_meas = np.zeros((b, 3))
-    R_meas = np.zeros((b, 3, 3))
-    for i in range(b):
-        R_meas[i] = np.eye(3)
-    rng = np.zeros((b, _RNG_STATE_BYTES), dtype=np.uint8)
-    summary = np.empty((b, len(SUMMARY_FIELDS)))
-    traj = np.full((b, n_traj_cap, 4), np.nan)
-    n_traj = np.zeros(b, dtype=np.int64)
-    alive = np.ones(b, dtype=np.bool_)
-    k_max = 0
-    for i in range(b):
-        _start_run(i, x, tdoa, rng, summary, truths[i], cfgs[i])
-        k_max = max(k_max, cfgs[i].n_steps + 1)
+    buf = _allocate(x0, truths[0].pairs.shape[0], n_traj_cap)
+    alive = np.ones(x0.shape[0], dtype=np.bool_)
+    k_max = _start_all(buf, truths, usbls, cfgs)
+    arrays = (buf.x, buf.tdoa, buf.meas, buf.d_ping, buf.R_ping, buf.tau, buf.z1, buf.aux)
+    arrays = (*arrays, buf.rng, buf.summary, buf.traj, buf.n_traj)
     for k0 in range(0, k_max, sweep_steps):
         k1 = min(k0 + sweep_steps, k_max)
-        n_alive = 0
-        for i in range(b):
+        for i in range(x0.shape[0]):
             if alive[i]:
                 alive[i] = _advance_run(
-                    i, k0, k1, x, tau, tdoa, v_meas, v_r_meas, omega_meas, R_meas, rng, summary, traj, n_traj,
-                    truths[i], usbls[i], vehicles[i], gains[i], cfgs[i], traj_every[i],
-                )  # fmt: skip
-                n_alive += alive[i]
-        if n_alive == 0:
+                    i, k0, k1, arrays, truths[i], usbls[i], vehicles[i], gains[i], cfgs[i], traj_every[i]
+                )
+        if not alive.any():
             break
-    return summary, traj, n_traj
+    return buf.summary, buf.traj, buf.n_traj
 
 
 @njit(cache=True, error_model="numpy", parallel=True)
@@ -329,40 +328,22 @@ def _run_batch_parallel(
     sweep_steps: int,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """As :func:`_run_batch_serial`, the runs of each sweep spread over numba's threads (``prange``)."""
-    b = x0.shape[0]
-    m = truths[0].pairs.shape[0]
-    x = x0.copy()
-    tau = np.zeros((b, 3))
-    tdoa = np.zeros((b, m))
-    v_meas = np.zeros((b, 3))
-    v_r_meas = np.zeros((b, 3))
-    omega_meas = np.zeros((b, 3))
-    R_meas = np.zeros((b, 3, 3))
-    for i in range(b):
-        R_meas[i] = np.eye(3)
-    rng = np.zeros((b, _RNG_STATE_BYTES), dtype=np.uint8)
-    summary = np.empty((b, len(SUMMARY_FIELDS)))
-    traj = np.full((b, n_traj_cap, 4), np.nan)
-    n_traj = np.zeros(b, dtype=np.int64)
-    alive = np.ones(b, dtype=np.bool_)
-    k_max = 0
-    for i in range(b):
-        _start_run(i, x, tdoa, rng, summary, truths[i], cfgs[i])
-        k_max = max(k_max, cfgs[i].n_steps + 1)
+    buf = _allocate(x0, truths[0].pairs.shape[0], n_traj_cap)
+    alive = np.ones(x0.shape[0], dtype=np.bool_)
+    k_max = _start_all(buf, truths, usbls, cfgs)
+    arrays = (buf.x, buf.tdoa, buf.meas, buf.d_ping, buf.R_ping, buf.tau, buf.z1, buf.aux)
+    arrays = (*arrays, buf.rng, buf.summary, buf.traj, buf.n_traj)
     for k0 in range(0, k_max, sweep_steps):
         k1 = min(k0 + sweep_steps, k_max)
-        n_alive = 0
-        for j in prange(b):
+        for j in prange(x0.shape[0]):
             r: Any = np.int64(j)
             if alive[r]:
                 alive[r] = _advance_run(
-                    r, k0, k1, x, tau, tdoa, v_meas, v_r_meas, omega_meas, R_meas, rng, summary, traj, n_traj,
-                    truths[r], usbls[r], vehicles[r], gains[r], cfgs[r], traj_every[r],
-                )  # fmt: skip
-                n_alive += 1 if alive[r] else 0
-        if n_alive == 0:
+                    r, k0, k1, arrays, truths[r], usbls[r], vehicles[r], gains[r], cfgs[r], traj_every[r]
+                )
+        if not alive.any():
             break
-    return summary, traj, n_traj
+    return buf.summary, buf.traj, buf.n_traj
 
 
 # ---------------------------------------------------------------------------------------------
@@ -429,6 +410,7 @@ class RunInputs:
                 log_every=int(c.log_every),
                 saturate=bool(c.saturate),
                 seed=int(c.seed),
+                between_pings=int(c.between_pings),
             ),
         )
 

@@ -38,7 +38,7 @@ def rotate_direction(d_ping: np.ndarray, R_ping: np.ndarray, R_now: np.ndarray) 
     return R_now.T @ w
 
 
-@njit(cache=False, error_model="numpy")  # calls usbl.tdoa_from_direction: not cached (see sim_between_pings)
+@njit(cache=True, error_model="numpy")
 def rotated_tdoa(
     d_ping: np.ndarray, R_ping: np.ndarray, R_now: np.ndarray, H_R: np.ndarray, Vp: float
 ) -> np.ndarray:

@@ -10,7 +10,14 @@ import numpy as np
 
 from auv_homing_ros.core.geometry import quat_from_rot, rot_from_rpy
 from auv_homing_ros.core.scenario import Scenario
-from auv_homing_ros.core.sim import LOG_FIELDS, SimSettings, SimTruth, run_closed_loop
+from auv_homing_ros.core.sim import (
+    BETWEEN_PINGS_HOLD,
+    BETWEEN_PINGS_ROTATE,
+    LOG_FIELDS,
+    SimSettings,
+    SimTruth,
+    run_closed_loop,
+)
 
 __all__ = ["SimResult", "initial_state", "settings_of", "simulate", "truth_of"]
 
@@ -80,6 +87,9 @@ def settings_of(scn: Scenario) -> SimSettings:
         log_every=steps(scn.opt("sim.log_period", 0.1), dt, "sim.log_period"),
         saturate=scn.opt("controller.saturate", False),
         seed=scn.get("scenario.seed"),
+        between_pings=(
+            BETWEEN_PINGS_ROTATE if scn.opt("usbl.between_pings", "hold") == "rotate" else BETWEEN_PINGS_HOLD
+        ),
     )
 
 
@@ -117,6 +127,7 @@ def resolved_parameters(scn: Scenario) -> dict[str, Any]:
             "toa_quantization": cfg.toa_quantization,
             "ping_period": cfg.ping_every * cfg.dt,
             "ping_dropout": cfg.ping_dropout,
+            "between_pings": "rotate" if cfg.between_pings == BETWEEN_PINGS_ROTATE else "hold",
             "fingerprint": scn.array.fingerprint(),
         },
         "controller": {

@@ -79,6 +79,15 @@ def _int(key: str, value: Any) -> int:
     return int(value)
 
 
+def _one_of(*choices: str) -> Check:
+    def check(key: str, value: Any) -> str:
+        if value not in choices:
+            raise ConfigError(f"{key}: expected one of {', '.join(choices)}, got {value!r}")
+        return str(value)
+
+    return check
+
+
 def _any(key: str, value: Any) -> Any:
     return value
 
@@ -118,6 +127,7 @@ SCHEMA: dict[str, dict[str, tuple[Check, bool]]] = {
         "toa_quantization": (_non_negative, False),
         "ping_period": (_positive, True),
         "ping_dropout": (_probability, False),
+        "between_pings": (_one_of("hold", "rotate"), False),
     },
     "sensors": {
         "ahrs_rate": (_positive, True),

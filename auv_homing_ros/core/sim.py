@@ -12,7 +12,8 @@ Sensors are sampled at their own rates and held (zero-order hold) between sample
 - USBL every ``ping_every`` steps: spherical-wave arrival times from the true geometry
   (:func:`~auv_homing_ros.core.usbl.arrival_times`, *not* the controller's plane-wave model), plus
   Gaussian timing noise per hydrophone, quantization, and a ping-dropout probability. A dropped ping
-  leaves the previous TDOA held.
+  leaves the previous one held. Between pings the law gets the held Δ, or (``between_pings``
+  rotate) the last ping's direction rotated by the attitude change since it.
 
 The integrator is classical RK4 with the input held over the step; the quaternion is renormalised
 after every step so ``R`` stays a rotation. Random numbers come from numba's generator, seeded per
@@ -29,12 +30,26 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from auv_homing_ros.core.between_pings import rotated_tdoa
 from auv_homing_ros.core.control import ControlGains, homing_law
 from auv_homing_ros.core.geometry import matvec, quat_derivative, quat_normalize, rot_from_quat, rpy_from_rot
-from auv_homing_ros.core.usbl import UsblModel, arrival_times, tdoa_from_arrivals
+from auv_homing_ros.core.usbl import UsblModel, arrival_times, direction_from_tdoa, tdoa_from_arrivals
 from auv_homing_ros.core.vehicle import VehicleParams, vehicle_accelerations
 
-__all__ = ["LOG_FIELDS", "SimSettings", "SimTruth", "plant_derivative", "rk4_step", "run_closed_loop"]
+__all__ = [
+    "BETWEEN_PINGS_HOLD",
+    "BETWEEN_PINGS_ROTATE",
+    "LOG_FIELDS",
+    "Held",
+    "SimSettings",
+    "SimTruth",
+    "first_ping",
+    "new_held",
+    "plant_derivative",
+    "rk4_step",
+    "run_closed_loop",
+    "sense_and_control",
+]
 
 
 class SimTruth(NamedTuple):
@@ -85,6 +100,34 @@ class SimSettings(NamedTuple):
     """Clip the command to the vehicle's actuator limits."""
     seed: int
     """Seed of the run's random numbers."""
+    between_pings: int
+    """What the law gets between pings: :data:`BETWEEN_PINGS_HOLD` or :data:`BETWEEN_PINGS_ROTATE`."""
+
+
+#: Between pings the law gets the last ping's Δ, held (zero-order hold).
+BETWEEN_PINGS_HOLD = 0
+#: Between pings the law gets Δ_eq = −H_R R_nowᵀ R_ping d_ping / Vp: the last ping's unit direction
+#: rotated by the attitude change since that ping (:func:`~.between_pings.rotated_tdoa`).
+BETWEEN_PINGS_ROTATE = 1
+
+
+class Held(NamedTuple):
+    """What a run holds between samples (arrays updated in place by :func:`sense_and_control`)."""
+
+    tdoa: np.ndarray
+    """(M,) the last ping's Δ [s]."""
+    meas: np.ndarray
+    """(9,) the last DVL and AHRS samples: v over ground, v_r through water [m/s], ω [rad/s], body."""
+    d_ping: np.ndarray
+    """(3,) the last ping's unit direction, body frame at the ping."""
+    R_ping: np.ndarray
+    """(3, 3) the attitude at the last ping."""
+    tau: np.ndarray
+    """(3,) the command [N, N·m, N·m], held until the next AHRS sample."""
+    z1: np.ndarray
+    """(M,) z1 of the last law evaluation [s]."""
+    aux: np.ndarray
+    """(5,) z2, z3 (2), V1, V3 of the last law evaluation."""
 
 
 #: Columns of the log matrix returned by :func:`run_closed_loop`, in order.
@@ -147,6 +190,79 @@ def measure_tdoa(x: np.ndarray, truth: SimTruth, noise_std: float, quantization:
 
 
 @njit(cache=True, error_model="numpy")
+def new_held(m: int) -> Held:
+    """Zeroed hold buffers for an array of ``m`` TDOA pairs."""
+    return Held(np.zeros(m), np.zeros(9), np.zeros(3), np.eye(3), np.zeros(3), np.zeros(m), np.zeros(5))
+
+
+@njit(cache=True, error_model="numpy")
+def _take_ping(x: np.ndarray, truth: SimTruth, usbl: UsblModel, cfg: SimSettings, held: Held) -> None:
+    """Measure a ping at the true pose; keep its Δ, and its unit direction with the attitude."""
+    held.tdoa[:] = measure_tdoa(x, truth, cfg.toa_noise_std, cfg.toa_quantization)
+    d_hat = direction_from_tdoa(usbl.P, held.tdoa)
+    norm = np.sqrt(np.sum(d_hat * d_hat))
+    if norm > 0.0:
+        held.d_ping[:] = d_hat / norm
+        held.R_ping[:, :] = rot_from_quat(x[3:7])
+
+
+@njit(cache=True, error_model="numpy")
+def first_ping(x: np.ndarray, truth: SimTruth, usbl: UsblModel, cfg: SimSettings, held: Held) -> None:
+    """Seed the run's random numbers with ``cfg.seed`` and take the ping the law starts from (t = 0)."""
+    np.random.seed(cfg.seed)
+    _take_ping(x, truth, usbl, cfg, held)
+
+
+@njit(cache=True, error_model="numpy")
+def sense_and_control(
+    k: int,
+    x: np.ndarray,
+    truth: SimTruth,
+    usbl: UsblModel,
+    veh: VehicleParams,
+    gains: ControlGains,
+    cfg: SimSettings,
+    held: Held,
+) -> bool:
+    """Step ``k``'s sensor samples (zero-order hold) and, at AHRS instants, the law; True if it ran.
+
+    The one step body of every simulation loop (single run, batch, between-pings modes): the sensor
+    schedule and the order of random draws live here only. Updates ``held`` in place.
+    """
+    R_true = rot_from_quat(x[3:7])
+    meas = held.meas
+    if k % cfg.dvl_every == 0:
+        meas[0:3] = x[7:10] + matvec(R_true.T, truth.v_c_I)
+        meas[3:6] = x[7:10]
+        if cfg.dvl_noise_std > 0.0:
+            meas[3:6] += cfg.dvl_noise_std * np.random.standard_normal(3)
+            meas[0:3] += cfg.dvl_noise_std * np.random.standard_normal(3)
+    ping_due = k % cfg.ping_every == 0 and k > 0
+    if ping_due and (cfg.ping_dropout == 0.0 or np.random.random() >= cfg.ping_dropout):
+        _take_ping(x, truth, usbl, cfg, held)
+    if k % cfg.ahrs_every != 0:
+        return False
+    meas[6:9] = x[10:13]
+    if cfg.gyro_noise_std > 0.0:
+        meas[6:9] += cfg.gyro_noise_std * np.random.standard_normal(3)
+    if cfg.between_pings == BETWEEN_PINGS_ROTATE:
+        tdoa = rotated_tdoa(held.d_ping, held.R_ping, R_true, usbl.H_R, usbl.Vp)
+    else:
+        tdoa = held.tdoa
+    v, v_r, omega = meas[0:3], meas[3:6], meas[6:9]
+    tau, z1, z2, z3, V1, V3, _, _, _ = homing_law(tdoa, v, v_r, omega, R_true, usbl, veh, gains)
+    if cfg.saturate:
+        tau = np.minimum(np.maximum(tau, -veh.limits), veh.limits)
+    held.tau[:] = tau
+    held.z1[:] = z1
+    held.aux[0] = z2
+    held.aux[1:3] = z3
+    held.aux[3] = V1
+    held.aux[4] = V3
+    return True
+
+
+@njit(cache=True, error_model="numpy")
 def run_closed_loop(
     x0: np.ndarray,
     truth: SimTruth,
@@ -162,25 +278,14 @@ def run_closed_loop(
     ``cpa`` the closest approach of the array centre to the pinger [m] at ``t_cpa`` [s];
     ``path_length`` of the centre of mass over ground [m]; ``t_arrival`` is NaN if not arrived.
     """
-    np.random.seed(cfg.seed)
     m = truth.pairs.shape[0]
     n_log = cfg.n_steps // cfg.log_every + 2
     log = np.full((n_log, len(LOG_FIELDS)), np.nan)
     z1_log = np.full((n_log, m), np.nan)
 
     x = x0.copy()
-    tau = np.zeros(3)
-    tdoa = measure_tdoa(x, truth, cfg.toa_noise_std, cfg.toa_quantization)
-    v_meas = np.zeros(3)
-    v_r_meas = np.zeros(3)
-    omega_meas = np.zeros(3)
-    R_meas = np.eye(3)
-    z1 = np.zeros(m)
-    z2 = 0.0
-    z3 = np.zeros(2)
-    V1 = 0.0
-    V3 = 0.0
-
+    held = new_held(m)
+    first_ping(x, truth, usbl, cfg, held)
     cpa = np.inf
     t_cpa = 0.0
     t_arrival = np.nan
@@ -189,37 +294,14 @@ def run_closed_loop(
     n_logged = 0
     for k in range(cfg.n_steps + 1):
         t = k * cfg.dt
-        R_true = rot_from_quat(x[3:7])
-        # Sensors (zero-order hold between samples).
-        if k % cfg.dvl_every == 0:
-            v_r_meas = x[7:10].copy()
-            v_meas = x[7:10] + matvec(R_true.T, truth.v_c_I)
-            if cfg.dvl_noise_std > 0.0:
-                v_r_meas += cfg.dvl_noise_std * np.random.standard_normal(3)
-                v_meas += cfg.dvl_noise_std * np.random.standard_normal(3)
-        if (
-            k % cfg.ping_every == 0
-            and k > 0
-            and (cfg.ping_dropout == 0.0 or np.random.random() >= cfg.ping_dropout)
-        ):
-            tdoa = measure_tdoa(x, truth, cfg.toa_noise_std, cfg.toa_quantization)
-        if k % cfg.ahrs_every == 0:
-            R_meas = R_true
-            omega_meas = x[10:13].copy()
-            if cfg.gyro_noise_std > 0.0:
-                omega_meas += cfg.gyro_noise_std * np.random.standard_normal(3)
-            tau, z1, z2, z3, V1, V3, _, _, _ = homing_law(
-                tdoa, v_meas, v_r_meas, omega_meas, R_meas, usbl, veh, gains
-            )
-            if cfg.saturate:
-                tau = np.minimum(np.maximum(tau, -veh.limits), veh.limits)
-
+        sense_and_control(k, x, truth, usbl, veh, gains, cfg, held)
         centre = array_centre(x, truth.offset)
         rng = np.sqrt(np.sum((truth.pinger - centre) ** 2))
         if rng < cpa:
             cpa = rng
             t_cpa = t
         if k % cfg.log_every == 0 or rng < cfg.arrival_radius or k == cfg.n_steps:
+            R_true = rot_from_quat(x[3:7])
             row = log[n_logged]
             row[0] = t
             row[1:4] = x[0:3]
@@ -228,13 +310,10 @@ def run_closed_loop(
             row[11:14] = x[7:10] + R_true.T @ truth.v_c_I
             row[14:17] = x[7:10]
             row[17:20] = x[10:13]
-            row[20:23] = tau
-            row[23] = z2
-            row[24:26] = z3
-            row[26] = V1
-            row[27] = V3
+            row[20:23] = held.tau
+            row[23:28] = held.aux
             row[28] = rng
-            z1_log[n_logged] = z1
+            z1_log[n_logged] = held.z1
             n_logged += 1
         if rng < cfg.arrival_radius:
             arrived = True
@@ -242,7 +321,7 @@ def run_closed_loop(
             break
         if k == cfg.n_steps:
             break
-        x_next = rk4_step(x, tau, cfg.dt, truth.v_c_I, veh)
+        x_next = rk4_step(x, held.tau, cfg.dt, truth.v_c_I, veh)
         path += np.sqrt(np.sum((x_next[0:3] - x[0:3]) ** 2))
         x = x_next
     return log, z1_log, n_logged, arrived, t_arrival, cpa, t_cpa, path

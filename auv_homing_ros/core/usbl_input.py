@@ -29,11 +29,12 @@ from typing import NamedTuple
 import numpy as np
 import yaml
 
-from auv_homing_ros.core.usbl import UsblArray, UsblGeometryError, tdoa_from_arrivals
+from auv_homing_ros.core.usbl import UsblArray, UsblGeometryError, direction_from_tdoa, tdoa_from_arrivals
 from auv_homing_ros.errors import ConfigError
 
 __all__ = [
     "MAX_LINE_BYTES",
+    "MIN_DIRECTION_NORM",
     "PING_KEYWORD",
     "Ping",
     "PingProcessor",
@@ -53,6 +54,9 @@ __all__ = [
 PING_KEYWORD = "PING"
 #: Longest accepted line (bytes, without the newline). 17 hydrophones need about 400.
 MAX_LINE_BYTES = 4096
+#: Smallest ‖d‖ of the least-squares fit taken as a direction (a plane wave gives ≈ 1; far below,
+#: the arrivals are nearly equal and the direction is noise).
+MIN_DIRECTION_NORM = 1e-3
 _NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?\Z")
 
 
@@ -76,7 +80,7 @@ class RejectReason(enum.StrEnum):
     TDOA_OUT_OF_RANGE = "tdoa_out_of_range"
     """|Δ_k| exceeds the pair's baseline over the sound speed plus the tolerance."""
     NO_DIRECTION = "no_direction"
-    """The least-squares direction is zero (all arrivals equal)."""
+    """The least-squares direction is (nearly) zero: all arrivals (nearly) equal."""
     BAD_MESSAGE = "bad_message"
     """A ROS message with a wrong layout (the driver's topic input)."""
 
@@ -181,33 +185,51 @@ def format_ping_line(stamp: float, arrivals: np.ndarray) -> str:
     return " ".join(parts)
 
 
+def _baselines(array: UsblArray) -> np.ndarray:
+    """|r_i − r_j| per pair [m], computed once per array object (H_R is read-only)."""
+    cached = _BASELINES.get(id(array))
+    if cached is None or cached[0] is not array:
+        cached = (array, np.linalg.norm(array.H_R, axis=1))
+        _BASELINES[id(array)] = cached
+    return cached[1]
+
+
+_BASELINES: dict[int, tuple[UsblArray, np.ndarray]] = {}
+
+
 def _check_tdoa(tdoa: np.ndarray, array: UsblArray, tolerance: float) -> Rejection | None:
-    limit = np.linalg.norm(array.H_R, axis=1) / array.sound_speed + tolerance
+    limit = _baselines(array) / array.sound_speed + tolerance
     excess = np.abs(tdoa) - limit
     k = int(np.argmax(excess))
     if excess[k] > 0.0:
         i, j = (int(x) + 1 for x in array.pairs[k])
         return Rejection(
             RejectReason.TDOA_OUT_OF_RANGE,
-            f"|Δ| of pair ({i},{j}) is {abs(tdoa[k]) * 1e6:.1f} µs > baseline/Vp + tolerance = "
-            f"{limit[k] * 1e6:.1f} µs",
+            f"|Δ| of pair ({i},{j}) is {abs(float(tdoa[k])) * 1e6:.1f} µs > baseline/Vp + tolerance = "
+            f"{float(limit[k]) * 1e6:.1f} µs",
         )
     return None
 
 
-def _direction(tdoa: np.ndarray, array: UsblArray) -> TdoaPing | Rejection:
-    d = array.direction_from_tdoa(tdoa)
+def _direction(tdoa: np.ndarray, array: UsblArray, P: np.ndarray | None) -> TdoaPing | Rejection:
+    d = direction_from_tdoa(array.model.P if P is None else P, tdoa)
     norm = float(np.linalg.norm(d))
-    if not (np.isfinite(norm) and norm > 0.0):
-        return Rejection(RejectReason.NO_DIRECTION, "least-squares direction is zero (all arrivals equal)")
+    if not (np.isfinite(norm) and norm >= MIN_DIRECTION_NORM):
+        return Rejection(
+            RejectReason.NO_DIRECTION,
+            f"least-squares direction norm {norm:.3g} < {MIN_DIRECTION_NORM:g}: arrivals (nearly) equal",
+        )
     return TdoaPing(tdoa, d / norm, norm)
 
 
-def tdoa_from_ping(arrivals: np.ndarray, array: UsblArray, tolerance: float) -> TdoaPing | Rejection:
+def tdoa_from_ping(
+    arrivals: np.ndarray, array: UsblArray, tolerance: float, P: np.ndarray | None = None
+) -> TdoaPing | Rejection:
     """Turn one ping's arrival times (N,) [s] into Δ (paper pair order) and the LS direction.
 
     Rejects: wrong count, infinite values, a missing hydrophone (NaN), a pair whose |Δ| exceeds its
-    baseline / Vp + ``tolerance`` [s], and a zero direction. Never raises.
+    baseline / Vp + ``tolerance`` [s], and a (nearly) zero direction. Never raises. ``P`` is
+    ``array.model.P`` (H_Q⁻¹ H_Rᵀ), passed in by callers that evaluate many pings.
     """
     t = np.asarray(arrivals, dtype=float).reshape(-1)
     if t.shape[0] != array.n_receivers:
@@ -225,10 +247,12 @@ def tdoa_from_ping(arrivals: np.ndarray, array: UsblArray, tolerance: float) -> 
     if not np.all(np.isfinite(tdoa)):
         return Rejection(RejectReason.NON_FINITE, "arrival differences overflow")
     bad = _check_tdoa(tdoa, array, tolerance)
-    return bad if bad is not None else _direction(tdoa, array)
+    return bad if bad is not None else _direction(tdoa, array, P)
 
 
-def validate_tdoa(tdoa: np.ndarray, array: UsblArray, tolerance: float) -> TdoaPing | Rejection:
+def validate_tdoa(
+    tdoa: np.ndarray, array: UsblArray, tolerance: float, P: np.ndarray | None = None
+) -> TdoaPing | Rejection:
     """Check a received Δ (M,) [s] the same way (count, finite, per-pair bound) and fit d."""
     d = np.asarray(tdoa, dtype=float).reshape(-1)
     if d.shape[0] != array.n_pairs:
@@ -236,7 +260,7 @@ def validate_tdoa(tdoa: np.ndarray, array: UsblArray, tolerance: float) -> TdoaP
     if not np.all(np.isfinite(d)):
         return Rejection(RejectReason.NON_FINITE, "a TDOA is NaN or infinite")
     bad = _check_tdoa(d, array, tolerance)
-    return bad if bad is not None else _direction(np.ascontiguousarray(d), array)
+    return bad if bad is not None else _direction(np.ascontiguousarray(d), array, P)
 
 
 @dataclass
@@ -263,9 +287,12 @@ class PingProcessor:
         self.last_rejection = rejection
         return rejection
 
+    def __post_init__(self) -> None:
+        self._P = self.array.model.P
+
     def from_arrivals(self, arrivals: np.ndarray) -> TdoaPing | Rejection:
         """Process one ping's arrival times (N,) [s]."""
-        result = tdoa_from_ping(arrivals, self.array, self.tolerance)
+        result = tdoa_from_ping(arrivals, self.array, self.tolerance, self._P)
         if isinstance(result, Rejection):
             return self.reject(result)
         self.accepted += 1

@@ -27,6 +27,7 @@ usbl:
   toa_quantization: 1.0e-6               # [s] timing quantization step (0: none)
   ping_period: 1.0                      # [s] time between pings (the paper assumes continuous TDOAs)
   ping_dropout: 0.05                    # probability that a ping is lost
+  between_pings: hold                   # law input between pings: hold (last TDOAs) or rotate (AHRS)
 sensors:
   ahrs_rate: 100.0                      # [Hz] AHRS rate; the law is evaluated on every sample
   dvl_rate: 10.0                        # [Hz] DVL rate (velocity over ground and through water)

@@ -11,7 +11,7 @@ from auv_homing_ros.core.between_pings import AttitudeHistory, DirectionHold, ro
 from auv_homing_ros.core.geometry import quat_from_rot, rot_from_quat, rot_from_rpy
 from auv_homing_ros.core.run import initial_state, settings_of, simulate, truth_of
 from auv_homing_ros.core.scenario import load_array, load_scenario
-from auv_homing_ros.core.sim_between_pings import BP_LOG_FIELDS, MODE_HOLD, MODE_ROTATE, run_between_pings
+from auv_homing_ros.core.sim import BETWEEN_PINGS_HOLD, BETWEEN_PINGS_ROTATE, LOG_FIELDS, run_closed_loop
 from auv_homing_ros.core.usbl import direction_from_tdoa, tdoa_from_direction
 
 ARRAY = load_array("semi_spherical_17", None, 1500.0)
@@ -81,24 +81,16 @@ def test_attitude_history_interpolates_and_refuses_outside() -> None:
     assert h.rotation_at(4.5) is None  # too far past
 
 
-def test_hold_mode_reproduces_the_core_closed_loop() -> None:
-    """MODE_HOLD is run_closed_loop with fewer log columns (same sensors, order and arrival test)."""
-    scn = load_scenario("paper_section6", overrides=["scenario.duration=60", "usbl.ping_period=1.0"])
-    ref = simulate(scn)
-    log, n, arrived, _, cpa, path = run_between_pings(
-        initial_state(scn),
-        truth_of(scn),
-        scn.array.model,
-        scn.vehicle,
-        scn.gains,
-        settings_of(scn),
-        MODE_HOLD,
-    )
-    assert path == pytest.approx(ref.path_length, rel=1e-12)
-    assert cpa == pytest.approx(ref.cpa, rel=1e-12)
-    assert arrived == ref.arrived
-    for name in ("x", "y", "z", "yaw", "tau_u", "tau_r"):
-        np.testing.assert_allclose(log[:n, BP_LOG_FIELDS.index(name)], ref.log[name], rtol=1e-10, atol=1e-9)
+def test_rotate_mode_from_the_scenario_file() -> None:
+    """``usbl.between_pings: rotate`` selects the rotation in the one closed loop; hold is the default."""
+    base = ["scenario.duration=60", "usbl.ping_period=1.0"]
+    hold = simulate(load_scenario("paper_section6", overrides=base))
+    rot = simulate(load_scenario("paper_section6", overrides=[*base, "usbl.between_pings=rotate"]))
+    assert hold.summary()["resolved"]["usbl"]["between_pings"] == "hold"
+    assert rot.summary()["resolved"]["usbl"]["between_pings"] == "rotate"
+    assert not np.array_equal(hold.log["yaw"], rot.log["yaw"])
+    # at t = 0 both modes use the same ping (rotate feeds its normalised direction): nearly equal
+    np.testing.assert_allclose(hold.log["tau_r"][0], rot.log["tau_r"][0], rtol=1e-3)
 
 
 def test_rotation_keeps_the_turn_closer_to_continuous_than_the_hold() -> None:
@@ -106,11 +98,12 @@ def test_rotation_keeps_the_turn_closer_to_continuous_than_the_hold() -> None:
     scn = load_scenario("paper_section6", overrides=["scenario.duration=150"])
     args = (initial_state(scn), truth_of(scn), scn.array.model, scn.vehicle, scn.gains)
     cfg = settings_of(scn)
-    ref = run_between_pings(*args, cfg, MODE_HOLD)
+    ref_log, _, ref_n = run_closed_loop(*args, cfg)[:3]
     sparse = cfg._replace(ping_every=round(2.0 / cfg.dt))
+    xyz = [LOG_FIELDS.index(c) for c in ("x", "y", "z")]
     dev = {}
-    for mode in (MODE_HOLD, MODE_ROTATE):
-        log, n = run_between_pings(*args, sparse, mode)[:2]
-        k = min(n, ref[1])
-        dev[mode] = float(np.max(np.linalg.norm(log[:k, 1:4] - ref[0][:k, 1:4], axis=1)))
-    assert dev[MODE_ROTATE] < dev[MODE_HOLD]
+    for mode in (BETWEEN_PINGS_HOLD, BETWEEN_PINGS_ROTATE):
+        log, _, n = run_closed_loop(*args, sparse._replace(between_pings=mode))[:3]
+        k = min(n, ref_n)
+        dev[mode] = float(np.max(np.linalg.norm(log[:k, xyz] - ref_log[:k, xyz], axis=1)))
+    assert dev[BETWEEN_PINGS_ROTATE] < dev[BETWEEN_PINGS_HOLD]

@@ -1,0 +1,391 @@
+"""``auv-homing sil SCENARIO [--set KEY=VALUE ...] [--record FILE.mcap] [--json] [--rate X]``.
+
+Software in the loop: the scenario runs through the three nodes as separate processes, as a launch
+file would start them (ros2 launch is not on PyPI): ``simulator`` (the plant and sensors),
+``usbl_driver`` (arrivals → TDOA) and ``controller`` (the law), plus ``recorder`` with
+``--record``. Every process gets ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and a private
+``ROS_DOMAIN_ID`` (a free one is picked unless ``--domain-id`` is given), so nothing leaves the
+machine and nothing else on it is heard.
+
+The runner writes, into a temporary folder, the scenario after ``--set`` overrides, the array
+(receivers, offset) for the driver and the controller — one file, so their geometry fingerprints
+agree — and one parameter file per node; waits until the simulator ends the run (arrival or the
+scenario's time limit); then stops every process it started (SIGINT, then SIGTERM, then SIGKILL),
+also on Ctrl-C or SIGTERM of the runner itself or when a node dies. It prints the summary of
+``auv-homing simulate`` plus ``wall_time_s`` (wall time of the simulation loop), ``realtime_factor``
+(simulated seconds per wall second over that loop) and ``total_wall_time_s`` (the whole command).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import os
+import random
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, TextIO
+
+import yaml
+
+from auv_homing_ros.commands.simulate import add_scenario_arguments, print_summary
+from auv_homing_ros.core.scenario import Scenario, load_scenario
+from auv_homing_ros.errors import AuvHomingError, ConfigError
+
+PACKAGE = "auv_homing_ros"
+#: Console script → module, for a process started without an installed script.
+NODE_MODULES = {
+    "simulator": "auv_homing_ros.ros.simulator",
+    "usbl_driver": "auv_homing_ros.ros.usbl_driver",
+    "controller": "auv_homing_ros.ros.controller",
+    "recorder": "auv_homing_ros.ros.recorder",
+}
+#: Domain ids the runner picks from (Fast DDS on localhost allows up to 232).
+DOMAIN_RANGE = range(150, 233)
+
+
+class SilError(AuvHomingError):
+    """The SIL run could not be completed (a node died, a timeout); the message says which."""
+
+
+def node_command(executable: str) -> list[str]:
+    """The command that starts ``executable`` the way ``ros2 run auv_homing_ros <exe>`` would.
+
+    The ament index first (``<prefix>/lib/auv_homing_ros/<exe>`` of a colcon install), then the
+    console script beside this Python (a pip install), else ``python -m <module>``.
+    """
+    try:
+        from ament_index_python.packages import PackageNotFoundError, get_package_prefix
+
+        try:
+            path = Path(get_package_prefix(PACKAGE)) / "lib" / PACKAGE / executable
+            if path.is_file() and os.access(path, os.X_OK):
+                return [str(path)]
+        except (PackageNotFoundError, ValueError, KeyError, OSError):  # OSError: no AMENT_PREFIX_PATH
+            pass
+    except ImportError:  # pragma: no cover - ament_index_python comes with rclpy
+        pass
+    script = Path(sys.prefix) / "bin" / executable
+    if script.is_file() and os.access(script, os.X_OK):
+        return [str(script)]
+    return [sys.executable, "-m", NODE_MODULES[executable]]
+
+
+def _domain_in_use(domain: int) -> bool:
+    """Whether a DDS participant (Fast DDS, participant 0) already listens on ``domain`` here."""
+    port = 7400 + 250 * domain + 10  # the RTPS well-known unicast metatraffic port of participant 0
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        try:
+            s.bind(("127.0.0.1", port))
+        except OSError:
+            return True
+    return False
+
+
+def pick_domain(exclude: set[int]) -> int:
+    """A domain id from :data:`DOMAIN_RANGE` that no participant on this machine seems to use."""
+    candidates = [d for d in DOMAIN_RANGE if d not in exclude]
+    random.shuffle(candidates)
+    for d in candidates:
+        if not _domain_in_use(d):
+            return d
+    raise SilError("no free ROS domain id found in 150..232; give one with --domain-id")
+
+
+def child_env(domain: int) -> dict[str, str]:
+    """Environment of every node process: localhost discovery, the private domain."""
+    env = dict(os.environ)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env.pop("ROS_LOCALHOST_ONLY", None)
+    env["ROS_DOMAIN_ID"] = str(domain)
+    env.setdefault("AMENT_PREFIX_PATH", sys.prefix)
+    env.setdefault("RMW_FASTRTPS_PUBLICATION_MODE", "SYNCHRONOUS")
+    env["PYTHONUNBUFFERED"] = "1"
+    env["RCUTILS_LOGGING_BUFFERED_STREAM"] = "0"
+    env["RCUTILS_COLORIZED_OUTPUT"] = "0"
+    return env
+
+
+@dataclass
+class NodeProcess:
+    """One started node: its process and log file."""
+
+    name: str
+    proc: subprocess.Popen[bytes]
+    log_path: Path
+    log: TextIO = field(repr=False)
+
+    def tail(self, lines: int = 15) -> str:
+        """The last lines of its output."""
+        self.log.flush()
+        try:
+            text = self.log_path.read_text(errors="replace").splitlines()
+        except OSError:
+            return ""
+        return "\n".join(f"  {self.name}: {line}" for line in text[-lines:])
+
+    def stop(self) -> int:
+        """SIGINT, then SIGTERM after 10 s, then SIGKILL after 5 s more; the exit status."""
+        for sig, grace in ((signal.SIGINT, 10.0), (signal.SIGTERM, 5.0), (signal.SIGKILL, 5.0)):
+            if self.proc.poll() is not None:
+                break
+            try:
+                self.proc.send_signal(sig)
+                self.proc.wait(timeout=grace)
+            except subprocess.TimeoutExpired:
+                continue
+            except ProcessLookupError:
+                break
+        code = self.proc.wait()
+        self.log.close()
+        return code
+
+
+@dataclass
+class SilRun:
+    """The processes of one SIL run; :meth:`stop_all` ends every one of them."""
+
+    domain: int
+    workdir: Path
+    nodes: list[NodeProcess] = field(default_factory=list)
+
+    def start(self, name: str, params_file: Path) -> NodeProcess:
+        """Start node ``name`` with its parameter file; output goes to ``<workdir>/<name>.log``."""
+        log_path = self.workdir / f"{name}.log"
+        log = log_path.open("w")
+        cmd = [*node_command(name), "--ros-args", "--params-file", str(params_file)]
+        proc = subprocess.Popen(
+            cmd, env=child_env(self.domain), stdin=subprocess.DEVNULL, stdout=log, stderr=log
+        )
+        node = NodeProcess(name, proc, log_path, log)
+        self.nodes.append(node)
+        return node
+
+    def stop_all(self) -> dict[str, int]:
+        """Stop every node, the last started first; their exit statuses."""
+        codes = {}
+        for node in reversed(self.nodes):  # the recorder (first started) last, so it sees the end
+            codes[node.name] = node.stop()
+        return codes
+
+
+def _write_params(path: Path, node: str, params: Mapping[str, Any]) -> Path:
+    path.write_text(yaml.safe_dump({node: {"ros__parameters": dict(params)}}, sort_keys=False))
+    return path
+
+
+def write_run_files(scn: Scenario, workdir: Path, args: argparse.Namespace) -> dict[str, Path]:
+    """The scenario, array and per-node parameter files of one run; returns the parameter files."""
+    scenario_file = workdir / "scenario.yaml"
+    scenario_file.write_text(yaml.safe_dump(scn.raw, sort_keys=False))
+    array_file = workdir / "array.yaml"
+    array_file.write_text(
+        yaml.safe_dump(
+            {"receivers": scn.array.receivers.tolist(), "offset": scn.array.offset.tolist()},
+            default_flow_style=None,
+        )
+    )
+    vehicle = scn.raw["vehicle"]
+    if not isinstance(vehicle, str):
+        vehicle_file = workdir / "vehicle.yaml"
+        vehicle_file.write_text(yaml.safe_dump(vehicle))
+        vehicle = str(vehicle_file)
+    elif Path(vehicle).suffix:
+        vehicle = str(Path(vehicle).resolve())
+    gains = scn.gains
+    common = {"use_sim_time": True, "frame_convention": args.frames}
+    files = {
+        "usbl_driver": _write_params(
+            workdir / "usbl_driver.yaml",
+            "usbl_driver",
+            {**common, "array": str(array_file), "sound_speed": float(scn.array.sound_speed)},
+        ),
+        "controller": _write_params(
+            workdir / "controller.yaml",
+            "controller",
+            {
+                **common,
+                "array": str(array_file),
+                "sound_speed": float(scn.array.sound_speed),
+                "vehicle": vehicle,
+                "desired_speed": float(gains.Vd),
+                "K1": [float(x) for x in gains.K1],
+                "k2": float(gains.k2),
+                "K3": [float(x) for x in gains.K3],
+                "use_current": bool(gains.use_current),
+                "saturate": bool(scn.opt("controller.saturate", False)),
+            },
+        ),
+        "simulator": _write_params(
+            workdir / "simulator.yaml",
+            "simulator",
+            {
+                "frame_convention": args.frames,
+                "scenario": str(scenario_file),
+                "rate": float(args.rate),
+                "lockstep": not args.no_lockstep,
+                "summary_file": str(workdir / "summary.json"),
+                "exit_on_end": True,
+                "start_delay": 2.0 if args.record else 0.0,
+            },
+        ),
+    }
+    if args.record:
+        files["recorder"] = _write_params(
+            workdir / "recorder.yaml",
+            "recorder",
+            {"use_sim_time": True, "output": str(Path(args.record).resolve())},
+        )
+    return files
+
+
+@contextmanager
+def _sigterm_as_interrupt() -> Iterator[None]:
+    """Treat SIGTERM like Ctrl-C while the run is going, so the ``finally`` stops the nodes."""
+
+    def handler(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _wait_for_log(node: NodeProcess, text: str, timeout: float) -> None:
+    """Wait until ``text`` appears in the node's log (it is up), or fail naming the node."""
+    deadline = time.monotonic() + timeout
+    while text not in node.log_path.read_text(errors="replace"):
+        if node.proc.poll() is not None or time.monotonic() > deadline:
+            raise SilError(f"{node.name} did not come up (status {node.proc.poll()}):\n{node.tail()}")
+        time.sleep(0.05)
+
+
+def _wait_for_end(run: SilRun, simulator: NodeProcess, deadline: float) -> None:
+    while True:
+        if simulator.proc.poll() is not None:
+            return
+        for node in run.nodes:
+            if node is not simulator and node.proc.poll() is not None:
+                raise SilError(
+                    f"{node.name} exited with status {node.proc.returncode} during the run:\n{node.tail()}"
+                )
+        if time.monotonic() > deadline:
+            raise SilError(f"the run did not end within --timeout; simulator output:\n{simulator.tail()}")
+        time.sleep(0.1)
+
+
+def run_sil(args: argparse.Namespace) -> dict[str, Any]:
+    """Run the scenario in the loop and return the summary (raises :class:`SilError`)."""
+    if args.record and importlib.util.find_spec("auv_homing_ros.ros.recorder") is None:
+        raise ConfigError("--record: the recorder node is not part of this installation")
+    if args.no_lockstep and args.rate <= 0.0:
+        raise ConfigError(
+            "--no-lockstep needs --rate > 0 (the simulator cannot pace a free-running loop at 0)"
+        )
+    if args.domain_id is not None and not 0 <= args.domain_id <= 232:
+        raise ConfigError(f"--domain-id must be in 0..232, got {args.domain_id}")
+    scn = load_scenario(args.scenario, args.overrides)
+    t0 = time.monotonic()
+    own = os.environ.get("ROS_DOMAIN_ID", "")
+    domain = (
+        args.domain_id if args.domain_id is not None else pick_domain({int(own)} if own.isdigit() else set())
+    )
+    with tempfile.TemporaryDirectory(prefix="auv_homing_sil_") as tmp:
+        workdir = Path(args.log_dir).resolve() if args.log_dir else Path(tmp)
+        workdir.mkdir(parents=True, exist_ok=True)
+        (workdir / "summary.json").unlink(missing_ok=True)
+        files = write_run_files(scn, workdir, args)
+        run = SilRun(domain, workdir)
+        try:
+            with _sigterm_as_interrupt():
+                if "recorder" in files:
+                    _wait_for_log(run.start("recorder", files["recorder"]), "recording to", 60.0)
+                run.start("usbl_driver", files["usbl_driver"])
+                run.start("controller", files["controller"])
+                simulator = run.start("simulator", files["simulator"])
+                pids = ", ".join(f"{n.name} (pid {n.proc.pid})" for n in run.nodes)
+                print(f"sil: ROS_DOMAIN_ID={domain}; started {pids}", file=sys.stderr, flush=True)
+                duration = float(scn.get("scenario.duration"))
+                timeout = args.timeout if args.timeout is not None else 120.0 + 10.0 * duration
+                _wait_for_end(run, simulator, t0 + timeout)
+                if simulator.proc.returncode != 0:
+                    raise SilError(
+                        f"simulator exited with status {simulator.proc.returncode}:\n{simulator.tail()}"
+                    )
+                summary_path = workdir / "summary.json"
+                if not summary_path.is_file():
+                    raise SilError(f"the simulator wrote no summary:\n{simulator.tail()}")
+                summary: dict[str, Any] = json.loads(summary_path.read_text())
+        finally:
+            codes = run.stop_all()
+        bad = {name: code for name, code in codes.items() if code not in (0, -signal.SIGINT)}
+        if bad:
+            print(f"sil: warning: node exit status {bad}", file=sys.stderr)
+    wall = summary.pop("sim_wall_time_s")
+    summary.pop("sim_realtime_factor", None)
+    summary["wall_time_s"] = wall
+    summary["realtime_factor"] = summary["t_end_s"] / wall if wall > 0 else None
+    summary["total_wall_time_s"] = time.monotonic() - t0
+    summary["ros_domain_id"] = domain
+    if args.record:
+        summary["record"] = str(Path(args.record).resolve())
+    return summary
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run SIL, print the summary; exit status 0 (also when the vehicle did not arrive)."""
+    summary = run_sil(args)
+    print_summary(summary, args.json)
+    if not args.json:
+        print(
+            f"SIL: {summary['wall_time_s']:.1f} s wall for {summary['t_end_s']:.1f} s simulated "
+            f"({summary['realtime_factor']:.1f}x real time)"
+        )
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add the ``sil`` sub-command."""
+    p = sub.add_parser(
+        "sil", help="run a scenario through the ROS nodes (software in the loop)", description=__doc__
+    )
+    add_scenario_arguments(p)
+    p.add_argument("--record", metavar="FILE.mcap", help="record every topic to this MCAP file")
+    p.add_argument("--json", action="store_true", help="print one JSON object with the results")
+    p.add_argument(
+        "--rate",
+        type=float,
+        default=0.0,
+        help="real-time factor the simulator paces to (sim s per wall s); 0 (default): as fast as the "
+        "lock-stepped loop runs",
+    )
+    p.add_argument(
+        "--frames",
+        choices=("ned_frd", "enu_flu"),
+        default="ned_frd",
+        help="frame_convention of every node (default ned_frd)",
+    )
+    p.add_argument(
+        "--domain-id", type=int, help="ROS_DOMAIN_ID of the nodes (default: a free one in 150..232)"
+    )
+    p.add_argument(
+        "--timeout", type=float, help="wall-time limit of the run [s] (default 120 + 10 x duration)"
+    )
+    p.add_argument(
+        "--no-lockstep",
+        action="store_true",
+        help="let the simulator run free at --rate instead of waiting for each command",
+    )
+    p.add_argument("--log-dir", metavar="DIR", help="keep the generated files and node logs in DIR")
+    p.set_defaults(func=run)

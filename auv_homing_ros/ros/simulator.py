@@ -1,0 +1,454 @@
+"""simulator: the core plant and sensor models in place of the vehicle (software in the loop).
+
+The node integrates the vehicle model of ``core/`` (eq. 10 with the scenario's constant current,
+RK4, ``sim.dt``) and publishes, at the scenario's rates, ``ahrs/imu``, ``dvl/velocity``,
+``dvl/water_velocity``, ``usbl/arrivals`` (spherical-wave time of flight from the pinger to each
+hydrophone, per-hydrophone Gaussian noise and quantization, ping dropouts), ``sim/ground_truth`` and
+``/clock``. It applies the latest ``controller/wrench`` (τ_u, τ_q, τ_r) over each step.
+
+Timing. The node runs on wall time itself and publishes simulation time on ``/clock``; the other
+nodes run with ``use_sim_time``. ``rate`` is the real-time factor: simulation seconds per wall
+second (0: as fast as the loop goes). With ``lockstep`` (the default) each AHRS sample waits for the
+wrench computed from it (matched by stamp, at most ``lockstep_timeout`` wall seconds), so the loop
+is the core simulation's — command from the sample at t_k, held over [t_k, t_k + dt] — at whatever
+speed the processes allow.
+
+Start and end. Before t = 0 advances the node publishes the t = 0 sensors (stamped −1 ms) until
+``controller/state`` says ``homing`` (at most ``start_timeout``). It stops when the USBL array centre
+is within the scenario's arrival radius of the pinger, or at the time limit; it announces the end
+on ``/diagnostics`` and in the log, writes the JSON summary to ``summary_file`` (same keys as
+``auv-homing simulate --json`` plus timing), and exits when ``exit_on_end`` is true.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+import time
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from geometry_msgs.msg import TwistWithCovarianceStamped, WrenchStamped
+from nav_msgs.msg import Odometry
+from rclpy.executors import Executor
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Imu
+from std_msgs.msg import Float64MultiArray, String
+
+from auv_homing_ros.core.geometry import rot_from_quat
+from auv_homing_ros.core.run import initial_state, resolved_parameters, settings_of, truth_of
+from auv_homing_ros.core.scenario import Scenario, load_scenario
+from auv_homing_ros.core.sim import array_centre, rk4_step
+from auv_homing_ros.core.usbl import arrival_times
+from auv_homing_ros.errors import ConfigError
+from auv_homing_ros.ros import conversions as conv
+from auv_homing_ros.ros.params import (
+    RELIABLE_QOS,
+    SENSOR_QOS,
+    STATE_QOS,
+    DiagnosticsReporter,
+    ParamSpec,
+    StatusReport,
+    declare_parameters,
+    frame_convention_spec,
+    parameter_error,
+    run_node,
+    spin_until_shutdown,
+)
+
+__all__ = ["PARAMETERS", "SimulatorNode", "main"]
+
+#: ``/clock``: keep last 1 (rclpy's time source subscribes best effort, depth 1).
+CLOCK_PUB_QOS = QoSProfile(depth=1)
+#: Stamp of the t = 0 sensor samples sent while waiting for the controller (never a real step).
+HANDSHAKE_STAMP = -1e-3
+
+#: Every parameter of the node (documented again in config/simulator.yaml).
+PARAMETERS: tuple[ParamSpec, ...] = (
+    ParamSpec(
+        "scenario",
+        "paper_section6",
+        "scenario to simulate: a name under config/scenarios or the path of a scenario YAML (start, "
+        "pinger, current, vehicle, array, sensor rates and noise, time limit, arrival radius)",
+        read_only=True,
+    ),
+    ParamSpec(
+        "rate",
+        1.0,
+        "real-time factor: simulation seconds per wall second; 0 = as fast as possible (needs lockstep) [-]",
+        min=0.0,
+        max=10000.0,
+    ),
+    ParamSpec(
+        "lockstep",
+        True,
+        "wait for the wrench computed from each AHRS sample before integrating (deterministic loop; "
+        "needs a controller that answers every sample, control_rate 0) [bool]",
+        read_only=True,
+    ),
+    ParamSpec(
+        "lockstep_timeout",
+        1.0,
+        "longest wait for the command of one AHRS sample before going on with the held one (counted as "
+        "late) [s, wall]",
+        min=0.001,
+        max=60.0,
+    ),
+    ParamSpec(
+        "start_timeout",
+        120.0,
+        "longest wait for controller/state 'homing' before t = 0 advances; then the node exits with an "
+        "error [s, wall]",
+        min=0.1,
+        max=3600.0,
+        read_only=True,
+    ),
+    ParamSpec(
+        "start_delay",
+        0.0,
+        "shortest time the t = 0 handshake lasts, so that a recorder started with the nodes has "
+        "subscribed to every topic before the run begins [s, wall]",
+        min=0.0,
+        max=60.0,
+        read_only=True,
+    ),
+    ParamSpec(
+        "clock_period",
+        0.0,
+        "period of /clock [s, sim time]; 0: every integration step. Nodes with use_sim_time read the time "
+        "from it (their header stamps and receive times are quantised to it); every /clock message costs "
+        "each of them a callback",
+        min=0.0,
+        max=10.0,
+    ),
+    ParamSpec("ground_truth_rate", 10.0, "rate of sim/ground_truth [Hz, sim time]", min=0.01, max=10000.0),
+    ParamSpec(
+        "summary_file",
+        "",
+        "write the run's JSON summary here when it ends (empty: do not write) [path]",
+        read_only=True,
+    ),
+    ParamSpec(
+        "exit_on_end",
+        False,
+        "exit the process when the run ends (arrival or time limit) [bool]",
+        read_only=True,
+    ),
+    frame_convention_spec(),
+    ParamSpec(
+        "world_frame_id",
+        "",
+        "frame_id of sim/ground_truth; empty: world_ned (ned_frd) or world_enu (enu_flu)",
+        read_only=True,
+    ),
+    ParamSpec(
+        "body_frame_id",
+        "",
+        "frame_id of the body-frame messages; empty: base_link_frd (ned_frd) or base_link (enu_flu)",
+        read_only=True,
+    ),
+    ParamSpec(
+        "diagnostics_period",
+        1.0,
+        "period of /diagnostics reports [s, wall]",
+        min=0.1,
+        max=60.0,
+        read_only=True,
+    ),
+)
+
+
+def _ns(t: float) -> int:
+    """Simulation time in integer nanoseconds, as the stamp of a message carries it."""
+    return round(t * 1e9)
+
+
+class SimulatorNode(Node):
+    """The simulator node (see the module docstring); :meth:`run` is its main loop."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("simulator", **kwargs)
+        self.params = declare_parameters(self, PARAMETERS)
+        p = self.params
+        if self.get_parameter("use_sim_time").value:
+            raise parameter_error(
+                self, "use_sim_time", "the simulator publishes /clock and must run on wall time"
+            )
+        if not p["lockstep"] and p["rate"] <= 0.0:
+            raise parameter_error(self, "rate", "0 (as fast as possible) needs lockstep: true")
+        try:
+            self.scenario: Scenario = load_scenario(p["scenario"])
+        except ConfigError as exc:
+            raise parameter_error(self, "scenario", exc) from exc
+        scn = self.scenario
+        self.truth = truth_of(scn)
+        self.cfg = settings_of(scn)
+        self.vehicle = scn.vehicle
+        self.frames = conv.Frames.create(p["frame_convention"], p["world_frame_id"], p["body_frame_id"])
+        self.rng = np.random.default_rng(self.cfg.seed)
+        self.x = initial_state(scn)
+        self.k = 0
+        self._gt_every = max(1, round(1.0 / (float(p["ground_truth_rate"]) * self.cfg.dt)))
+        self._clock_every = max(1, round(float(p["clock_period"]) / self.cfg.dt))
+        self._tau = np.zeros(3)
+        self._tau_stamp_ns: int | None = None
+        self._controller_state = ""
+        self._late = 0
+        self._phase = "waiting for the controller"
+        self._wall_start: float | None = None
+        self._wall_end: float | None = None
+        self._cpa = math.inf
+        self._t_cpa = 0.0
+        self._range = math.nan
+        self._path = 0.0
+        self._arrived = False
+        self._t_arrival: float | None = None
+        self.summary: dict[str, Any] | None = None
+
+        self._clock_pub = self.create_publisher(Clock, "/clock", CLOCK_PUB_QOS)
+        self._imu_pub = self.create_publisher(Imu, "ahrs/imu", RELIABLE_QOS)
+        self._dvl_pub = self.create_publisher(TwistWithCovarianceStamped, "dvl/velocity", RELIABLE_QOS)
+        self._water_pub = self.create_publisher(
+            TwistWithCovarianceStamped, "dvl/water_velocity", RELIABLE_QOS
+        )
+        self._arrivals_pub = self.create_publisher(Float64MultiArray, "usbl/arrivals", RELIABLE_QOS)
+        self._truth_pub = self.create_publisher(Odometry, "sim/ground_truth", RELIABLE_QOS)
+        self.create_subscription(WrenchStamped, "controller/wrench", self._on_wrench, SENSOR_QOS)
+        self.create_subscription(String, "controller/state", self._on_state, STATE_QOS)
+        self._diagnostics = DiagnosticsReporter(self, self._report, p["diagnostics_period"])
+        self.get_logger().info(
+            f"scenario {scn.source}: dt {self.cfg.dt:g} s, AHRS every {self.cfg.ahrs_every}, DVL every "
+            f"{self.cfg.dvl_every}, ping every {self.cfg.ping_every} steps, "
+            f"limit {scn.get('scenario.duration'):g} s; "
+            f"rate {p['rate']:g}x, lockstep {p['lockstep']}, frames {self.frames.convention.value}"
+        )
+
+    # ---------------------------------------------------------------------------------------------
+    # Subscriptions
+
+    def _on_wrench(self, msg: WrenchStamped) -> None:
+        w = conv.parse_wrench(msg, self.frames.convention)
+        tau = w.tau
+        if np.all(np.isfinite(tau)):
+            self._tau = tau
+            self._tau_stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+    def _on_state(self, msg: String) -> None:
+        self._controller_state = conv.parse_state(msg)
+
+    # ---------------------------------------------------------------------------------------------
+    # Sensors (the plant state x = [p, q, v_r, ω] in NED/FRD)
+
+    def _publish_dvl(self, stamp: float, R: np.ndarray) -> None:
+        v_r = self.x[7:10].copy()
+        v = v_r + R.T @ self.truth.v_c_I
+        sd = self.cfg.dvl_noise_std
+        cov = None
+        if sd > 0.0:
+            v_r = v_r + sd * self.rng.standard_normal(3)
+            v = v + sd * self.rng.standard_normal(3)
+            cov = np.eye(3) * sd * sd
+        self._dvl_pub.publish(conv.build_twist(v, stamp, self.frames, linear_covariance=cov))
+        self._water_pub.publish(conv.build_twist(v_r, stamp, self.frames, linear_covariance=cov))
+
+    def _publish_ping(self, R: np.ndarray) -> None:
+        tr = self.truth
+        t = arrival_times(
+            tr.receivers, tr.offset, np.ascontiguousarray(self.x[0:3]), R, tr.pinger, tr.sound_speed
+        )
+        if self.cfg.toa_noise_std > 0.0:
+            t = t + self.cfg.toa_noise_std * self.rng.standard_normal(t.shape[0])
+        if self.cfg.toa_quantization > 0.0:
+            t = np.round(t / self.cfg.toa_quantization) * self.cfg.toa_quantization
+        self._arrivals_pub.publish(conv.build_arrivals(t))
+
+    def _publish_imu(self, stamp: float) -> None:
+        omega = self.x[10:13].copy()
+        sd = self.cfg.gyro_noise_std
+        cov = None
+        if sd > 0.0:
+            omega = omega + sd * self.rng.standard_normal(3)
+            cov = np.eye(3) * sd * sd
+        self._imu_pub.publish(
+            conv.build_imu(self.x[3:7], omega, stamp, self.frames, angular_velocity_covariance=cov)
+        )
+
+    def _publish_ground_truth(self, t: float, R: np.ndarray) -> None:
+        v = self.x[7:10] + R.T @ self.truth.v_c_I
+        self._truth_pub.publish(
+            conv.build_odometry(self.x[0:3], self.x[3:7], v, self.x[10:13], t, self.frames)
+        )
+
+    # ---------------------------------------------------------------------------------------------
+    # Main loop
+
+    def _spin_until(self, executor: Executor, done: Any, deadline: float) -> bool:
+        while not done():
+            left = deadline - time.monotonic()
+            if left <= 0.0:
+                return False
+            executor.spin_once(timeout_sec=left)
+        return True
+
+    def _wait_for_controller(self, executor: Executor) -> None:
+        start = time.monotonic()
+        deadline = start + float(self.params["start_timeout"])
+        earliest = start + float(self.params["start_delay"])
+        R = rot_from_quat(self.x[3:7])
+        while self._controller_state != "homing" or time.monotonic() < earliest:
+            if time.monotonic() > deadline:
+                raise ConfigError(
+                    "no controller reached state 'homing' within start_timeout = "
+                    f"{self.params['start_timeout']:g} s (controller/state: "
+                    f"{self._controller_state or 'nothing received'}); are a controller and a usbl_driver "
+                    "running on this ROS domain with the same array?"
+                )
+            self._clock_pub.publish(conv.build_clock(0.0))
+            self._publish_dvl(HANDSHAKE_STAMP, R)
+            self._publish_ping(R)
+            self._publish_imu(HANDSHAKE_STAMP)
+            self._spin_until(executor, lambda: self._controller_state == "homing", time.monotonic() + 0.1)
+        self.get_logger().info("controller is homing: starting the simulation")
+
+    def run(self, executor: Executor) -> None:
+        """Wait for the controller, simulate until arrival or the time limit, announce the end."""
+        self._wait_for_controller(executor)
+        cfg, tr = self.cfg, self.truth
+        lockstep = bool(self.params["lockstep"])
+        dt = cfg.dt
+        self._phase = "running"
+        self._wall_start = wall0 = time.monotonic()
+        t = 0.0
+        for k in range(cfg.n_steps + 1):
+            self.k = k
+            t = k * dt
+            R = rot_from_quat(self.x[3:7])
+            if k % self._clock_every == 0:
+                self._clock_pub.publish(conv.build_clock(t))
+            if k % cfg.dvl_every == 0:
+                self._publish_dvl(t, R)
+            if (
+                k % cfg.ping_every == 0
+                and k > 0
+                and (cfg.ping_dropout == 0.0 or self.rng.random() >= cfg.ping_dropout)
+            ):
+                self._publish_ping(R)
+            if k % cfg.ahrs_every == 0:
+                self._publish_imu(t)
+                if lockstep:
+                    stamp = _ns(t)
+                    timeout = time.monotonic() + float(self.params["lockstep_timeout"])
+                    if not self._spin_until(executor, lambda s=stamp: self._tau_stamp_ns == s, timeout):  # type: ignore[misc]
+                        self._late += 1
+            centre = array_centre(self.x, tr.offset)
+            self._range = rng = float(np.linalg.norm(tr.pinger - centre))
+            if rng < self._cpa:
+                self._cpa, self._t_cpa = rng, t
+            if k % self._gt_every == 0:
+                self._publish_ground_truth(t, R)
+            if rng < cfg.arrival_radius:
+                self._arrived, self._t_arrival = True, t
+                break
+            if k == cfg.n_steps:
+                break
+            rate = float(self.params["rate"])
+            if rate > 0.0:
+                self._spin_until(executor, lambda: False, wall0 + (t + dt) / rate)
+            elif not lockstep:
+                executor.spin_once(timeout_sec=0.0)
+            x_next = rk4_step(self.x, self._tau, dt, tr.v_c_I, self.vehicle)
+            self._path += float(np.linalg.norm(x_next[0:3] - self.x[0:3]))
+            self.x = x_next
+        self._wall_end = time.monotonic()
+        self._publish_ground_truth(t, rot_from_quat(self.x[3:7]))
+        self._finish(t)
+        if not self.params["exit_on_end"]:
+            spin_until_shutdown(executor)
+
+    def _finish(self, t_end: float) -> None:
+        assert self._wall_start is not None and self._wall_end is not None
+        wall = self._wall_end - self._wall_start
+        start = np.array(self.scenario.get("scenario.start_position"))
+        self.summary = {
+            "arrived": self._arrived,
+            "cpa_m": self._cpa,
+            "t_cpa_s": self._t_cpa,
+            "t_arrival_s": self._t_arrival,
+            "path_length_m": self._path,
+            "straight_distance_m": float(np.linalg.norm(self.truth.pinger - start)),
+            "resolved": resolved_parameters(self.scenario),
+            "t_end_s": t_end,
+            "sim_wall_time_s": wall,
+            "sim_realtime_factor": t_end / wall if wall > 0 else math.inf,
+            "late_commands": self._late,
+            "lockstep": bool(self.params["lockstep"]),
+            "frame_convention": self.frames.convention.value,
+        }
+        self._phase = "arrived" if self._arrived else "time limit"
+        self.get_logger().info(
+            (
+                f"ARRIVED at t = {self._t_arrival:.2f} s"
+                if self._arrived
+                else f"TIME LIMIT at t = {t_end:.2f} s"
+            )
+            + f"; closest approach {self._cpa:.3f} m at t = {self._t_cpa:.2f} s; {wall:.1f} s wall "
+            f"({self.summary['sim_realtime_factor']:.1f}x real time), {self._late} late command(s)"
+        )
+        self._diagnostics.publish()
+        path = str(self.params["summary_file"])
+        if path:
+            tmp = Path(path).with_suffix(".tmp")
+            tmp.write_text(json.dumps(_json_safe(self.summary)))
+            os.replace(tmp, path)
+
+    def _report(self) -> Sequence[StatusReport]:
+        t = self.k * self.cfg.dt
+        wall = (
+            (self._wall_end or time.monotonic()) - self._wall_start if self._wall_start is not None else 0.0
+        )
+        values: dict[str, object] = {
+            "phase": self._phase,
+            "t": t,
+            "range_m": self._range,
+            "cpa_m": self._cpa,
+            "late_commands": self._late,
+            "controller_state": self._controller_state,
+            "realtime_factor": t / wall if wall > 0 else 0.0,
+            "rate": float(self.params["rate"]),
+            "scenario": self.scenario.source,
+        }
+        level = conv.DiagnosticLevel.WARN if self._late else conv.DiagnosticLevel.OK
+        if self._phase == "arrived":
+            message = f"arrived at t = {self._t_arrival:.2f} s"
+        elif self._phase == "time limit":
+            level, message = conv.DiagnosticLevel.WARN, f"time limit at t = {t:.2f} s without arrival"
+        else:
+            message = f"{self._phase}, t = {t:.2f} s"
+        if self._late:
+            message += f"; {self._late} command(s) late"
+        return [StatusReport(level, "run", message, values)]
+
+
+def _json_safe(obj: Any) -> Any:
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, Mapping):
+        return {k: _json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_json_safe(v) for v in obj]
+    return obj
+
+
+def main(args: Sequence[str] | None = None) -> int:
+    """Entry point of the ``simulator`` executable."""
+    return run_node(SimulatorNode, args, spin=lambda node, executor: node.run(executor))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

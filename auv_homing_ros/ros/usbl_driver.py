@@ -1,0 +1,310 @@
+"""usbl_driver: one ping's arrival times → the TDOA array in the paper's pair order and the direction.
+
+Input (parameter ``input``):
+
+- ``topic``: ``usbl/arrivals`` (std_msgs/Float64MultiArray, one arrival time per hydrophone [s]),
+  from the simulator or a hardware adapter; sensor-data QoS.
+- ``udp``: the line protocol of ``msg_docs/udp_line_protocol.md`` (``PING <stamp_s> <t1> ... <tN>``,
+  one ping per line, one or more lines per datagram) on ``udp_address``:``udp_port``.
+
+Output: ``usbl/tdoa`` (Δ, paper order, ``layout.dim[0]`` = "pairs"), ``usbl/direction`` (unit
+least-squares direction, body frame, stamped with the node clock at receipt), ``usbl/geometry``
+(latched JSON: receivers, offset, sound speed, pair order, fingerprint) and ``/diagnostics``.
+
+A bad line or message never stops the node: it is counted by reason (``core/usbl_input.py``),
+warned about at most once per ``warn_period`` and reported on ``/diagnostics``.
+"""
+
+from __future__ import annotations
+
+import ipaddress
+import socket
+import sys
+import threading
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+from geometry_msgs.msg import Vector3Stamped
+from rclpy.node import Node
+from std_msgs.msg import Float64MultiArray, String
+
+from auv_homing_ros.core.usbl_input import (
+    PingProcessor,
+    Rejection,
+    RejectReason,
+    TdoaPing,
+    load_array_file,
+    resolve_array_file,
+    split_datagram,
+)
+from auv_homing_ros.errors import ConfigError
+from auv_homing_ros.ros import conversions as conv
+from auv_homing_ros.ros.params import (
+    LATCHED_QOS,
+    RELIABLE_QOS,
+    SENSOR_QOS,
+    DiagnosticsReporter,
+    ParamSpec,
+    StatusReport,
+    declare_parameters,
+    frame_convention_spec,
+    package_share_path,
+    parameter_error,
+    run_node,
+)
+
+__all__ = ["PARAMETERS", "UdpLineReceiver", "UsblDriver", "main"]
+
+
+def _ip_literal(value: str) -> str | None:
+    try:
+        ipaddress.ip_address(value)
+    except ValueError:
+        return f"{value!r} is not a numeric IPv4/IPv6 address (e.g. 127.0.0.1, 0.0.0.0, ::1)"
+    return None
+
+
+#: Every parameter of the node (documented again in config/usbl_driver.yaml).
+PARAMETERS: tuple[ParamSpec, ...] = (
+    ParamSpec(
+        "array",
+        "semi_spherical_17",
+        "hydrophone array: a preset name under config/arrays (semi_spherical_17, tetrahedral_4) or "
+        "the path of a YAML file with keys receivers (N x 3, body FRD) [m] and offset (3) [m]",
+        read_only=True,
+    ),
+    ParamSpec(
+        "sound_speed", 1500.0, "speed of sound in water, Vp [m/s]", min=1300.0, max=1700.0, read_only=True
+    ),
+    ParamSpec(
+        "input",
+        "topic",
+        "where pings come from: 'topic' (usbl/arrivals) or 'udp' (line protocol on udp_address:udp_port)",
+        choices=("topic", "udp"),
+        read_only=True,
+    ),
+    ParamSpec(
+        "udp_address",
+        "127.0.0.1",
+        "numeric IP address the UDP socket binds to (input 'udp'); 0.0.0.0 listens on every interface",
+        read_only=True,
+        check=_ip_literal,
+    ),
+    ParamSpec(
+        "udp_port",
+        15500,
+        "UDP port the socket binds to (input 'udp'); 0 lets the OS pick a free one (logged and reported "
+        "on /diagnostics as udp_port) [port number]",
+        min=0,
+        max=65535,
+        read_only=True,
+    ),
+    ParamSpec(
+        "tdoa_tolerance",
+        2e-5,
+        "allowed excess of |TDOA| over the pair's baseline / sound speed before a ping is rejected (timing "
+        "noise, quantisation) [s]",
+        min=0.0,
+        max=1e-3,
+    ),
+    frame_convention_spec(),
+    ParamSpec(
+        "body_frame_id",
+        "",
+        "frame_id of usbl/direction; empty: base_link_frd (ned_frd) or base_link (enu_flu)",
+        read_only=True,
+    ),
+    ParamSpec(
+        "diagnostics_period", 1.0, "period of /diagnostics reports [s]", min=0.1, max=60.0, read_only=True
+    ),
+    ParamSpec(
+        "warn_period", 5.0, "shortest interval between warnings about rejected input [s]", min=0.1, max=3600.0
+    ),
+)
+
+
+class UdpLineReceiver:
+    """Receive datagrams on a background thread and hand each to ``on_datagram`` (in that thread).
+
+    The node's executor may not support guard conditions (``EventsExecutor``), so the thread calls
+    the handler itself; the handler takes the node's lock, and publishing from a thread is safe.
+    """
+
+    def __init__(self, address: str, port: int, on_datagram: Callable[[bytes], None]) -> None:
+        info = socket.getaddrinfo(address, port, type=socket.SOCK_DGRAM, flags=socket.AI_NUMERICHOST)[0]
+        self._sock = socket.socket(info[0], socket.SOCK_DGRAM)
+        try:
+            self._sock.bind(info[4])
+        except OSError:
+            self._sock.close()
+            raise
+        self._sock.settimeout(0.2)
+        self.endpoint: tuple[str, int] = self._sock.getsockname()[:2]
+        self._on_datagram = on_datagram
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="usbl_udp", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            try:
+                data = self._sock.recv(65535)
+            except TimeoutError:
+                continue
+            except OSError:
+                if self._stop.is_set():
+                    break
+                continue
+            if not self._stop.is_set():
+                self._on_datagram(data)
+
+    def close(self) -> None:
+        """Stop the thread and close the socket (idempotent)."""
+        if self._stop.is_set():
+            return
+        self._stop.set()
+        self._thread.join(timeout=2.0)
+        self._sock.close()
+
+
+class UsblDriver(Node):
+    """The USBL driver node (see the module docstring)."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("usbl_driver", **kwargs)
+        self.params = declare_parameters(self, PARAMETERS)
+        p = self.params
+        try:
+            path = resolve_array_file(p["array"], package_share_path("config", "arrays"))
+            array = load_array_file(path, p["sound_speed"])
+        except ConfigError as exc:
+            raise parameter_error(self, "array", exc) from exc
+        self.frames = conv.Frames.create(p["frame_convention"], body_frame_id=p["body_frame_id"])
+        self.processor = PingProcessor(array, p["tdoa_tolerance"])
+        self.params.on_change(self._on_parameters)
+        self._last_direction_norm = float("nan")
+        self._rejected_at_last_report = 0
+        self._lock = threading.Lock()  # the UDP thread and the executor share the processor
+
+        self._geometry_pub = self.create_publisher(String, "usbl/geometry", LATCHED_QOS)
+        self._tdoa_pub = self.create_publisher(Float64MultiArray, "usbl/tdoa", RELIABLE_QOS)
+        self._direction_pub = self.create_publisher(Vector3Stamped, "usbl/direction", RELIABLE_QOS)
+        self._geometry_pub.publish(conv.build_geometry(array, p["array"]))
+
+        self._udp: UdpLineReceiver | None = None
+        if p["input"] == "udp":
+            try:
+                self._udp = UdpLineReceiver(p["udp_address"], p["udp_port"], self._on_datagram)
+            except OSError as exc:
+                raise parameter_error(
+                    self, "udp_port", f"cannot bind UDP {p['udp_address']}:{p['udp_port']}: {exc}"
+                ) from exc
+            source = f"UDP {self._udp.endpoint[0]}:{self._udp.endpoint[1]}"
+        else:
+            self.create_subscription(Float64MultiArray, "usbl/arrivals", self._on_arrivals, SENSOR_QOS)
+            source = f"topic {self.resolve_topic_name('usbl/arrivals')}"
+        self._source = source
+        self._diagnostics = DiagnosticsReporter(self, self._report, p["diagnostics_period"])
+        self.get_logger().info(
+            f"array {p['array']!r}: {array.n_receivers} hydrophones, {array.n_pairs} pairs, "
+            f"Vp {array.sound_speed:g} m/s, fingerprint {array.fingerprint()}; pings from {source}"
+        )
+
+    # ---------------------------------------------------------------------------------------------
+    def _on_parameters(self, changed: Mapping[str, Any]) -> None:
+        if "tdoa_tolerance" in changed:
+            with self._lock:
+                self.processor.tolerance = float(changed["tdoa_tolerance"])
+
+    def _on_arrivals(self, msg: Float64MultiArray) -> None:
+        with self._lock:
+            self._arrivals(msg)
+
+    def _arrivals(self, msg: Float64MultiArray) -> None:
+        try:
+            arrivals = conv.parse_arrivals(msg)
+        except conv.MessageError as exc:
+            self._rejected(self.processor.reject(Rejection(RejectReason.BAD_MESSAGE, str(exc))))
+            return
+        result = self.processor.from_arrivals(arrivals)
+        if isinstance(result, Rejection):
+            self._rejected(result)
+        else:
+            self._publish(result)
+
+    def _on_datagram(self, data: bytes) -> None:
+        with self._lock:
+            self._datagram(data)
+
+    def _datagram(self, data: bytes) -> None:
+        for line in split_datagram(data):
+            result = self.processor.from_line(line)
+            if isinstance(result, Rejection):
+                self._rejected(result)
+            else:
+                self._publish(result[1])
+
+    def _publish(self, ping: TdoaPing) -> None:
+        stamp = self.get_clock().now().nanoseconds * 1e-9
+        self._tdoa_pub.publish(conv.build_tdoa(ping.tdoa))
+        self._direction_pub.publish(conv.build_direction(ping.direction, stamp, self.frames))
+        self._last_direction_norm = ping.direction_norm
+
+    def _rejected(self, rejection: Rejection) -> None:
+        self.get_logger().warning(
+            f"rejected a ping ({rejection.reason.value}): {rejection.detail} "
+            f"[{self.processor.rejected_total} rejected, {self.processor.accepted} accepted so far]",
+            throttle_duration_sec=float(self.params["warn_period"]),
+        )
+
+    def _report(self) -> Sequence[StatusReport]:
+        with self._lock:
+            return self._status()
+
+    def _status(self) -> Sequence[StatusReport]:
+        pr = self.processor
+        new_rejections = pr.rejected_total - self._rejected_at_last_report
+        self._rejected_at_last_report = pr.rejected_total
+        if new_rejections:
+            last = pr.last_rejection
+            detail = f"{last.reason.value}: {last.detail}" if last else ""
+            level, message = (
+                conv.DiagnosticLevel.WARN,
+                f"{new_rejections} ping(s) rejected since last report ({detail})",
+            )
+        elif pr.accepted == 0:
+            level, message = conv.DiagnosticLevel.OK, f"no ping received yet from {self._source}"
+        else:
+            level, message = conv.DiagnosticLevel.OK, f"{pr.accepted} pings accepted"
+        values: dict[str, object] = {
+            "input": self._source,
+            "array": self.params["array"],
+            "fingerprint": pr.array.fingerprint(),
+            "n_receivers": pr.array.n_receivers,
+            "n_pairs": pr.array.n_pairs,
+            "sound_speed": pr.array.sound_speed,
+            "tdoa_tolerance": pr.tolerance,
+            "pings_accepted": pr.accepted,
+            "rejected_total": pr.rejected_total,
+        }
+        values.update({f"rejected_{r.value}": pr.rejected[r] for r in RejectReason})
+        values["last_direction_norm"] = self._last_direction_norm
+        if self._udp is not None:
+            values["udp_address"] = self._udp.endpoint[0]
+            values["udp_port"] = self._udp.endpoint[1]
+        return [StatusReport(level, "pings", message, values)]
+
+    def destroy_node(self) -> None:
+        """Close the UDP socket and its thread, then destroy the node."""
+        if self._udp is not None:
+            self._udp.close()
+        super().destroy_node()
+
+
+def main(args: Sequence[str] | None = None) -> int:
+    """Entry point of the ``usbl_driver`` executable."""
+    return run_node(UsblDriver, args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

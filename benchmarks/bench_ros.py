@@ -1,0 +1,288 @@
+"""ROS benchmarks: SIL real-time factor, and AHRS → wrench latency across processes.
+
+    python benchmarks/bench_ros.py [--samples N] [--quick] [--json]
+
+1. Bare two-process rclpy round trip (the floor of any cross-process latency here): this process
+   publishes a Float64MultiArray, an echo process republishes it, this process receives it.
+2. AHRS → wrench latency: this process publishes ``ahrs/imu`` (after feeding ``usbl/tdoa`` and both
+   DVL topics once), a real ``controller`` process (with a ``usbl_driver`` for the geometry)
+   evaluates the law and publishes ``controller/wrench``, this process receives it. Measured from
+   just before ``publish`` to the wrench callback, one sample in flight at a time.
+3. SIL real-time factor of the paper scenario (``auv-homing sil paper_section6``), and of the same
+   scenario with realistic sensor rates (pings every 1 s, DVL at 10 Hz).
+
+The measuring side uses the same executor for 1 and 2, so the two are comparable; 1 is given for
+both rclpy executors. Every process runs with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` on a
+private domain id.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _setup_env(domain: int) -> None:
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    os.environ.pop("ROS_LOCALHOST_ONLY", None)
+    os.environ["ROS_DOMAIN_ID"] = str(domain)
+    os.environ.setdefault("AMENT_PREFIX_PATH", sys.prefix)
+    os.environ.setdefault("RMW_FASTRTPS_PUBLICATION_MODE", "SYNCHRONOUS")
+
+
+def _executor(kind: str) -> Any:
+    import rclpy.executors
+
+    if kind == "events":
+        from rclpy.experimental.events_executor import EventsExecutor
+
+        return EventsExecutor()
+    return rclpy.executors.SingleThreadedExecutor()
+
+
+def echo_main(kind: str) -> None:
+    """The echo process of the bare round trip: ``bench/ping`` → ``bench/pong``."""
+    import rclpy
+    from rclpy.node import Node
+    from rclpy.qos import QoSProfile, qos_profile_sensor_data
+    from std_msgs.msg import Float64MultiArray
+
+    rclpy.init()
+    node = Node("bench_echo")
+    pub = node.create_publisher(Float64MultiArray, "bench/pong", QoSProfile(depth=10))
+    node.create_subscription(Float64MultiArray, "bench/ping", pub.publish, qos_profile_sensor_data)
+    ex = _executor(kind)
+    ex.add_node(node)
+    try:
+        while rclpy.ok():
+            ex.spin_once(timeout_sec=0.25)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def _stats(samples: list[float]) -> dict[str, float]:
+    s = sorted(samples)
+    return {
+        "n": len(s),
+        "median_ms": 1e3 * statistics.median(s),
+        "p99_ms": 1e3 * s[min(len(s) - 1, int(0.99 * len(s)))],
+        "max_ms": 1e3 * s[-1],
+    }
+
+
+class _Measurer:
+    """An rclpy node in this process that times one message in flight at a time."""
+
+    def __init__(self, name: str, kind: str) -> None:
+        from rclpy.node import Node
+
+        self.node = Node(name)
+        self.ex = _executor(kind)
+        self.ex.add_node(self.node)
+        self.received: list[tuple[float, Any]] = []
+
+    def on_msg(self, msg: Any) -> None:
+        self.received.append((time.perf_counter(), msg))
+
+    def spin_until(self, cond: Callable[[], bool], timeout: float) -> bool:
+        deadline = time.perf_counter() + timeout
+        while not cond():
+            if time.perf_counter() > deadline:
+                return False
+            self.ex.spin_once(timeout_sec=0.05)
+        return True
+
+    def time_one(
+        self, publish: Callable[[], None], matches: Callable[[Any], bool], timeout: float = 1.0
+    ) -> float:
+        n = len(self.received)
+        t0 = time.perf_counter()
+        publish()
+        if not self.spin_until(lambda: any(matches(m) for _, m in self.received[n:]), timeout):
+            return float("nan")
+        t1 = next(t for t, m in self.received[n:] if matches(m))
+        return t1 - t0
+
+    def close(self) -> None:
+        self.node.destroy_node()
+
+
+def _stop(proc: subprocess.Popen[bytes]) -> None:
+    import signal
+
+    for sig, grace in ((signal.SIGINT, 10.0), (signal.SIGTERM, 5.0), (signal.SIGKILL, 5.0)):
+        if proc.poll() is not None:
+            return
+        proc.send_signal(sig)
+        try:
+            proc.wait(timeout=grace)
+        except subprocess.TimeoutExpired:
+            continue
+
+
+def bench_round_trip(samples: int, echo_kind: str, measurer_kind: str) -> dict[str, float]:
+    """Bare rclpy: publish → echo process → back."""
+    from rclpy.qos import QoSProfile, qos_profile_sensor_data
+    from std_msgs.msg import Float64MultiArray
+
+    echo = subprocess.Popen([sys.executable, __file__, "--echo", echo_kind])
+    m = _Measurer(f"bench_rt_{echo_kind}", measurer_kind)
+    try:
+        m.node.create_subscription(Float64MultiArray, "bench/pong", m.on_msg, qos_profile_sensor_data)
+        pub = m.node.create_publisher(Float64MultiArray, "bench/ping", QoSProfile(depth=10))
+        msg = Float64MultiArray(data=[0.0] * 10)
+        for _ in range(600):  # until the path is live both ways
+            pub.publish(msg)
+            if m.spin_until(lambda: bool(m.received), 0.1):
+                break
+        lat = []
+        for i in range(samples):
+            msg = Float64MultiArray(data=[float(i)] * 10)
+            lat.append(m.time_one(lambda msg=msg: pub.publish(msg), lambda r, i=i: r.data[0] == float(i)))
+        return _stats([x for x in lat if x == x])
+    finally:
+        m.close()
+        _stop(echo)
+
+
+def bench_ahrs_to_wrench(samples: int, measurer_kind: str) -> dict[str, float]:
+    """A real controller process: ahrs/imu out → controller/wrench back."""
+    import numpy as np
+    from geometry_msgs.msg import TwistWithCovarianceStamped, WrenchStamped
+    from rclpy.qos import QoSProfile, qos_profile_sensor_data
+    from sensor_msgs.msg import Imu
+    from std_msgs.msg import Float64MultiArray
+
+    from auv_homing_ros.commands.sil import node_command
+    from auv_homing_ros.core.scenario import load_scenario
+    from auv_homing_ros.ros import conversions as conv
+
+    frames = conv.Frames.create("ned_frd")
+    array = load_scenario("paper_section6").array
+    procs = [
+        subprocess.Popen([*node_command("usbl_driver"), "--ros-args", "--log-level", "warn"]),
+        subprocess.Popen([*node_command("controller"), "--ros-args", "--log-level", "warn"]),
+    ]
+    m = _Measurer("bench_ahrs", measurer_kind)
+    try:
+        m.node.create_subscription(WrenchStamped, "controller/wrench", m.on_msg, qos_profile_sensor_data)
+        qos = QoSProfile(depth=10)
+        tdoa = m.node.create_publisher(Float64MultiArray, "usbl/tdoa", qos)
+        dvl = m.node.create_publisher(TwistWithCovarianceStamped, "dvl/velocity", qos)
+        water = m.node.create_publisher(TwistWithCovarianceStamped, "dvl/water_velocity", qos)
+        imu = m.node.create_publisher(Imu, "ahrs/imu", qos)
+        d = np.array([0.8, 0.36, 0.48])
+        tdoa_msg = conv.build_tdoa(array.tdoa_from_direction(d / np.linalg.norm(d)))
+        v = np.array([2.0, 0.0, 0.0])
+        q = np.array([1.0, 0.0, 0.0, 0.0])
+
+        def homing() -> bool:
+            return any(conv.parse_wrench(w, frames.convention).tau[0] != 0.0 for _, w in m.received)
+
+        t = 0.0
+        for _ in range(3000):  # until the controller has the geometry and every input: homing
+            t += 0.01
+            tdoa.publish(tdoa_msg)
+            dvl.publish(conv.build_twist(v + np.array([0.0, -1.0, 0.0]), t, frames))
+            water.publish(conv.build_twist(v, t, frames))
+            imu.publish(conv.build_imu(q, np.zeros(3), t, frames))
+            if m.spin_until(homing, 0.02):
+                break
+        if not homing():
+            raise RuntimeError("the controller did not start homing")
+        lat = []
+        for _ in range(samples):
+            t += 0.01
+            msg = conv.build_imu(q, np.zeros(3), t, frames)
+            stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
+            lat.append(
+                m.time_one(
+                    lambda msg=msg: imu.publish(msg),
+                    lambda w, s=stamp: (w.header.stamp.sec, w.header.stamp.nanosec) == s,
+                )
+            )
+        return _stats([x for x in lat if x == x])
+    finally:
+        m.close()
+        for p in procs:
+            _stop(p)
+
+
+def bench_sil(quick: bool, overrides: list[str]) -> dict[str, Any]:
+    """``auv-homing sil paper_section6 --json`` (its own private domain)."""
+    cmd = [sys.executable, "-m", "auv_homing_ros.cli", "sil", "paper_section6", "--json"]
+    for o in (["scenario.duration=100.0"] if quick else []) + overrides:
+        cmd += ["--set", o]
+    out = subprocess.run(cmd, capture_output=True, text=True, check=True, timeout=3600)
+    s = json.loads(out.stdout.strip().splitlines()[-1])
+    return {k: s[k] for k in ("arrived", "t_end_s", "wall_time_s", "realtime_factor", "total_wall_time_s")}
+
+
+def main() -> int:
+    """Run the benchmarks and print a table (or JSON)."""
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--samples", type=int, default=2000, help="latency samples per measurement")
+    p.add_argument("--quick", action="store_true", help="SIL for 100 s of simulated time only")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--echo", help=argparse.SUPPRESS)
+    args = p.parse_args()
+    if args.echo:
+        echo_main(args.echo)
+        return 0
+
+    import rclpy
+
+    from auv_homing_ros.commands.sil import pick_domain
+
+    own = os.environ.get("ROS_DOMAIN_ID", "")
+    _setup_env(pick_domain({int(own)} if own.isdigit() else set()))
+    rclpy.init()
+    results: dict[str, Any] = {"ros_domain_id": int(os.environ["ROS_DOMAIN_ID"]), "cpus": os.cpu_count()}
+    try:
+        results["round_trip_single"] = bench_round_trip(args.samples, "single", "single")
+        results["ahrs_to_wrench_single"] = bench_ahrs_to_wrench(args.samples, "single")
+        results["round_trip_events"] = bench_round_trip(args.samples, "events", "events")
+        results["ahrs_to_wrench_events"] = bench_ahrs_to_wrench(args.samples, "events")
+    finally:
+        rclpy.try_shutdown()
+    results["sil_paper"] = bench_sil(args.quick, [])
+    results["sil_realistic_rates"] = bench_sil(args.quick, ["usbl.ping_period=1.0", "sensors.dvl_rate=10.0"])
+    if args.json:
+        print(json.dumps(results))
+        return 0
+    print(f"ROS benchmarks ({results['cpus']} CPUs, domain {results['ros_domain_id']}, LOCALHOST)")
+    print(f"{'measurement':56s} {'median ms':>10s} {'p99 ms':>8s} {'max ms':>8s}")
+    rows = (
+        ("bare rclpy round trip, SingleThreadedExecutor both sides", "round_trip_single"),
+        ("AHRS -> wrench via controller, measured with SingleThreaded", "ahrs_to_wrench_single"),
+        ("bare rclpy round trip, EventsExecutor both sides", "round_trip_events"),
+        ("AHRS -> wrench via controller, measured with Events", "ahrs_to_wrench_events"),
+    )
+    for label, key in rows:
+        r = results[key]
+        print(f"{label:56s} {r['median_ms']:10.3f} {r['p99_ms']:8.3f} {r['max_ms']:8.3f}")
+    for label, key in (("paper scenario", "sil_paper"), ("realistic rates", "sil_realistic_rates")):
+        s = results[key]
+        print(
+            f"SIL {label:16s}: {s['t_end_s']:.1f} s simulated in {s['wall_time_s']:.1f} s wall -> "
+            f"{s['realtime_factor']:.1f}x real time (whole command {s['total_wall_time_s']:.1f} s; "
+            f"arrived {s['arrived']})"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

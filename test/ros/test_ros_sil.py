@@ -1,0 +1,139 @@
+"""``auv-homing sil``: the three nodes in the loop, against the core simulation."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from nav_msgs.msg import Odometry
+from ros_processes import NodeProcess, ProcessLauncher, RosProbe
+
+from auv_homing_ros.ros import conversions as conv
+from auv_homing_ros.ros.params import SENSOR_QOS
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+
+def _json_line(proc: NodeProcess) -> dict[str, object]:
+    line = next(line for line in reversed(proc.lines) if line.startswith("{"))
+    return dict(json.loads(line))
+
+
+def _node_pids(proc: NodeProcess) -> dict[str, int]:
+    line = proc.wait_for_line(r"sil: ROS_DOMAIN_ID=\d+; started", timeout=60.0)
+    return {name: int(pid) for name, pid in re.findall(r"(\w+) \(pid (\d+)\)", line)}
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
+def _domain() -> str:
+    return os.environ["ROS_DOMAIN_ID"]
+
+
+def test_paper_scenario_arrives_like_the_core_simulation(launcher: ProcessLauncher) -> None:
+    core = subprocess.run(
+        [sys.executable, "-m", "auv_homing_ros.cli", "simulate", "paper_section6", "--json"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    expected = json.loads(core.stdout.strip().splitlines()[-1])
+    sil = launcher.start_command(["auv-homing", "sil", "paper_section6", "--json"], name="sil")
+    pids = _node_pids(sil)
+    assert set(pids) == {"simulator", "usbl_driver", "controller"}
+    assert sil.wait_exit(timeout=1500.0) == 0, sil.output
+    summary = _json_line(sil)
+    assert summary["arrived"] is True
+    assert float(summary["cpa_m"]) <= 1.0  # type: ignore[arg-type]
+    t_sil, t_core = float(summary["t_arrival_s"]), float(expected["t_arrival_s"])  # type: ignore[arg-type]
+    assert abs(t_sil - t_core) <= 0.02 * t_core, (t_sil, t_core)
+    assert summary["late_commands"] == 0
+    assert float(summary["realtime_factor"]) > 1.0  # type: ignore[arg-type]
+    assert summary["resolved"] == expected["resolved"]
+    assert not [name for name, pid in pids.items() if _alive(pid)], "node processes left after sil returned"
+
+
+def _sil_trajectory(launcher: ProcessLauncher, probe: RosProbe, frames: str) -> dict[int, np.ndarray]:
+    """Run 60 s of the paper scenario in ``frames``; ground-truth positions (NED) by stamp [ns]."""
+    truth = probe.collect(Odometry, "sim/ground_truth", SENSOR_QOS)
+    sil = launcher.start_command(
+        [
+            "auv-homing", "sil", "paper_section6", "--json", "--frames", frames,
+            "--set", "scenario.duration=60.0", "--domain-id", _domain(),
+        ],
+        name=f"sil_{frames}",
+    )  # fmt: skip
+    while sil.alive():
+        probe.spin_until(lambda: not sil.alive(), 1.0)
+    assert sil.wait_exit(timeout=10.0) == 0, sil.output
+    probe.spin_for(0.5)  # drain what is still queued for us
+    convention = conv.FrameConvention(frames)
+    out = {}
+    for m in truth.messages:
+        assert m.header.frame_id == ("world_ned" if frames == "ned_frd" else "world_enu")
+        s = conv.parse_odometry(m, convention)
+        out[round(s.stamp * 1e9)] = np.concatenate([s.p, s.v])
+    probe.node.destroy_subscription(truth.sub)
+    return out
+
+
+def test_enu_flu_gives_the_same_trajectory_as_ned_frd(launcher: ProcessLauncher, probe: RosProbe) -> None:
+    ned = _sil_trajectory(launcher, probe, "ned_frd")
+    enu = _sil_trajectory(launcher, probe, "enu_flu")
+    common = sorted(set(ned) & set(enu))
+    assert len(common) > 500, (len(ned), len(enu))  # 10 Hz over 60 s, allowing a few lost samples
+    a = np.array([ned[k] for k in common])
+    b = np.array([enu[k] for k in common])
+    moved = np.linalg.norm(a[-1, :3] - a[0, :3])
+    assert moved > 100.0  # the vehicle did move (and turn: the pinger is not straight ahead)
+    np.testing.assert_allclose(b[:, :3], a[:, :3], atol=0.05)  # [m] positions, back in NED
+    np.testing.assert_allclose(b[:, 3:], a[:, 3:], atol=1e-3)  # [m/s] body velocities, back in FRD
+
+
+def test_no_node_left_after_sigint(launcher: ProcessLauncher, probe: RosProbe) -> None:
+    truth = probe.collect(Odometry, "sim/ground_truth", SENSOR_QOS)
+    sil = launcher.start_command(
+        ["auv-homing", "sil", "paper_section6", "--domain-id", _domain()], name="sil_interrupted"
+    )
+    pids = _node_pids(sil)
+    truth.wait(3, timeout=120.0)  # the loop is running
+    assert all(_alive(pid) for pid in pids.values())
+    sil.proc.send_signal(signal.SIGINT)
+    assert sil.wait_exit(timeout=60.0) == 130, sil.output
+    assert "interrupted" in sil.output
+    assert not [name for name, pid in pids.items() if _alive(pid)], "node processes left after Ctrl-C"
+
+
+def test_record_writes_an_mcap_file(launcher: ProcessLauncher, tmp_path: Path) -> None:
+    out = tmp_path / "run.mcap"
+    sil = launcher.start_command(
+        [
+            "auv-homing",
+            "sil",
+            "paper_section6",
+            "--json",
+            "--set",
+            "scenario.duration=5.0",
+            "--record",
+            str(out),
+        ],
+        name="sil_record",
+    )
+    assert sil.wait_exit(timeout=300.0) == 0, sil.output
+    assert _json_line(sil)["record"] == str(out)
+    data = out.read_bytes()
+    assert data.startswith(b"\x89MCAP0\r\n") and data.endswith(b"\x89MCAP0\r\n")  # a complete file
+    assert b"controller/wrench" in data and b"ahrs/imu" in data
