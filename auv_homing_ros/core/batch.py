@@ -194,6 +194,15 @@ def _allocate(x0: np.ndarray, m: int, n_traj_cap: int) -> BatchBuffers:
 
 
 @njit(cache=True, error_model="numpy")
+def _unpack(buf: BatchBuffers) -> tuple[np.ndarray, ...]:
+    """The fields of ``buf`` as a plain tuple (see :func:`_advance_run`)."""
+    return (
+        buf.x, buf.tdoa, buf.meas, buf.d_ping, buf.R_ping, buf.tau, buf.z1, buf.aux,
+        buf.rng, buf.summary, buf.traj, buf.n_traj,
+    )  # fmt: skip
+
+
+@njit(cache=True, error_model="numpy")
 def _held(buf: BatchBuffers, i: int) -> Held:
     """Run ``i``'s holds as the :class:`~auv_homing_ros.core.sim.Held` the shared step updates (views)."""
     return Held(buf.tdoa[i], buf.meas[i], buf.d_ping[i], buf.R_ping[i], buf.tau[i], buf.z1[i], buf.aux[i])
@@ -301,8 +310,7 @@ def _run_batch_serial(
     buf = _allocate(x0, truths[0].pairs.shape[0], n_traj_cap)
     alive = np.ones(x0.shape[0], dtype=np.bool_)
     k_max = _start_all(buf, truths, usbls, cfgs)
-    arrays = (buf.x, buf.tdoa, buf.meas, buf.d_ping, buf.R_ping, buf.tau, buf.z1, buf.aux)
-    arrays = (*arrays, buf.rng, buf.summary, buf.traj, buf.n_traj)
+    arrays = _unpack(buf)
     for k0 in range(0, k_max, sweep_steps):
         k1 = min(k0 + sweep_steps, k_max)
         for i in range(x0.shape[0]):
@@ -331,8 +339,7 @@ def _run_batch_parallel(
     buf = _allocate(x0, truths[0].pairs.shape[0], n_traj_cap)
     alive = np.ones(x0.shape[0], dtype=np.bool_)
     k_max = _start_all(buf, truths, usbls, cfgs)
-    arrays = (buf.x, buf.tdoa, buf.meas, buf.d_ping, buf.R_ping, buf.tau, buf.z1, buf.aux)
-    arrays = (*arrays, buf.rng, buf.summary, buf.traj, buf.n_traj)
+    arrays = _unpack(buf)
     for k0 in range(0, k_max, sweep_steps):
         k1 = min(k0 + sweep_steps, k_max)
         for j in prange(x0.shape[0]):
