@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from pathlib import Path
-from typing import Any
+
+from auv_homing_ros.commands.simulate import json_safe
 
 __all__ = ["find_root", "register"]
 
@@ -19,16 +19,6 @@ def find_root(start: Path) -> Path:
     return start
 
 
-def _json_safe(obj: Any) -> Any:
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    if isinstance(obj, dict):
-        return {k: _json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_json_safe(v) for v in obj]
-    return obj
-
-
 def run(args: argparse.Namespace) -> int:
     """Measure, write the Markdown file, print the targets table (or everything as JSON)."""
     from auv_homing_ros.bench.report import render_markdown
@@ -39,7 +29,7 @@ def run(args: argparse.Namespace) -> int:
     res = run_suite(root, quick=args.quick)
     out.write_text(render_markdown(res))
     if args.json:
-        print(json.dumps(_json_safe(res | {"written": str(out)})))
+        print(json.dumps(json_safe(res | {"written": str(out)})))
     else:
         for t in res["targets"]:
             print(f"{t['verdict']:>8}  {t['figure']}: {t['measured']} (target {t['target']})")

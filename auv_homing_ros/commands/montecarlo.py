@@ -8,11 +8,9 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
-from typing import Any
 
-from auv_homing_ros.commands.simulate import add_scenario_arguments
+from auv_homing_ros.commands.simulate import add_scenario_arguments, json_safe
 from auv_homing_ros.core.campaign import (
     VARY_GRAMMAR,
     CampaignResult,
@@ -38,16 +36,6 @@ A run "arrives" when the USBL array centre comes closer to the pinger than scena
 i: re-run it alone with the --set arguments that --json lists for the first failed runs
 ("rerun_not_arrived"). Quote DISTs in the shell: they contain parentheses."""
 )
-
-
-def _json_safe(obj: Any) -> Any:
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    if isinstance(obj, dict):
-        return {k: _json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, list):
-        return [_json_safe(v) for v in obj]
-    return obj
 
 
 def _fmt(stats: dict[str, float | None], unit: str, digits: int = 3) -> str:
@@ -107,7 +95,7 @@ def run(args: argparse.Namespace) -> int:
         if not args.json:
             print("plots: " + ", ".join(written), file=sys.stderr)
     if args.json:
-        print(json.dumps(_json_safe(report)))
+        print(json.dumps(json_safe(report)))
     else:
         print(human_report(result))
     return 0

@@ -308,16 +308,16 @@ def _run_batch_serial(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """All runs of the batch, one sweep of ``sweep_steps`` steps at a time, runs in order."""
     buf = _allocate(x0, truths[0].pairs.shape[0], n_traj_cap)
-    alive = np.ones(x0.shape[0], dtype=np.bool_)
     k_max = _start_all(buf, truths, usbls, cfgs)
     arrays = _unpack(buf)
+    alive = np.ones(x0.shape[0], dtype=np.bool_)
     for k0 in range(0, k_max, sweep_steps):
-        k1 = min(k0 + sweep_steps, k_max)
         for i in range(x0.shape[0]):
             if alive[i]:
                 alive[i] = _advance_run(
-                    i, k0, k1, arrays, truths[i], usbls[i], vehicles[i], gains[i], cfgs[i], traj_every[i]
-                )
+                    i, k0, min(k0 + sweep_steps, k_max), arrays,
+                    truths[i], usbls[i], vehicles[i], gains[i], cfgs[i], traj_every[i],
+                )  # fmt: skip
         if not alive.any():
             break
     return buf.summary, buf.traj, buf.n_traj
@@ -337,17 +337,17 @@ def _run_batch_parallel(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """As :func:`_run_batch_serial`, the runs of each sweep spread over numba's threads (``prange``)."""
     buf = _allocate(x0, truths[0].pairs.shape[0], n_traj_cap)
-    alive = np.ones(x0.shape[0], dtype=np.bool_)
     k_max = _start_all(buf, truths, usbls, cfgs)
     arrays = _unpack(buf)
+    alive = np.ones(x0.shape[0], dtype=np.bool_)
     for k0 in range(0, k_max, sweep_steps):
-        k1 = min(k0 + sweep_steps, k_max)
         for j in prange(x0.shape[0]):
             r: Any = np.int64(j)
             if alive[r]:
                 alive[r] = _advance_run(
-                    r, k0, k1, arrays, truths[r], usbls[r], vehicles[r], gains[r], cfgs[r], traj_every[r]
-                )
+                    r, k0, min(k0 + sweep_steps, k_max), arrays,
+                    truths[r], usbls[r], vehicles[r], gains[r], cfgs[r], traj_every[r],
+                )  # fmt: skip
         if not alive.any():
             break
     return buf.summary, buf.traj, buf.n_traj
