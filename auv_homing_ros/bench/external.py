@@ -31,6 +31,8 @@ EXTERNAL_SCRIPTS = {
     "benchmarks/bench_ros.py": "through ROS: controller latency (median, p99) vs bare rclpy round trip; "
     "SIL real-time factor with and without recording",
     "benchmarks/bench_recorder.py": "recorder: messages per second without loss",
+    "benchmarks/bench_sil_recording.py": "SIL real-time factor with and without recording; "
+    "recorder CPU during SIL",
 }
 
 
