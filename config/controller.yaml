@@ -23,8 +23,39 @@ controller:
     start_enabled: true
     # Wait for usbl/geometry and check it (false only for a TDOA source without the driver). Read-only.
     require_geometry: true
-    # Allowed excess of |TDOA| over baseline / Vp before a TDOA array is rejected [s], 0.0 .. 1e-3.
+    # Input supervision (core/supervisor.py; all read-only). Timeouts are measured on the steady
+    # clock, or on sim time under use_sim_time. Stale AHRS or TDOA -> state safe, wrench = 0.
+    tdoa_timeout: 3.0                    # no accepted ping for this long -> safe [s]
+    ahrs_timeout: 0.2                    # no accepted AHRS sample for this long -> safe [s]
+    dvl_ground_timeout: 1.0              # velocity over ground stale = bottom lock lost -> degraded [s]
+    dvl_water_timeout: 1.0               # velocity through water stale = water track lost [s]
+    range_timeout: 3.0                   # a range older than this is not used [s]
+    current_hold_timeout: 60.0           # bottom lock lost: filtered current this long, then Section IV [s]
+    current_filter_tau: 10.0             # low-pass time constant of the current estimate (NED) [s]
+    quat_norm_tolerance: 0.01            # largest accepted | |q| - 1 | of an AHRS quaternion [-]
+    max_rate: 10.0                       # largest accepted AHRS rate component [rad/s]
+    max_dvl_speed: 20.0                  # largest accepted DVL velocity component [m/s]
+    # Arrival: range <= arrival_radius (with a range input) or overflight (pinger behind, d_x <
+    # overflight_dx in every ping for overflight_time, after a ping with d_x >= overflight_arm_dx).
+    arrival_radius: 1.0                  # [m]
+    slow_radius: 20.0                    # with a range: slow down inside this radius [m]; 0.0 = never
+    slow_min_speed: 0.5                  # lowest desired speed while slowing down [m/s]
+    overflight_detection: true
+    overflight_arm_dx: 0.7               # [-], body FRD unit direction component
+    overflight_dx: 0.0                   # [-]
+    overflight_time: 3.0                 # [s]
+    between_pings: rotate                # rotate the last direction with the attitude change, or hold
+    attitude_max_gap: 0.1                # ping stamp may be this far past the newest AHRS stamp [s]
+    # TDOA check: excess of |TDOA| over baseline / Vp (whole ping beyond the longest baseline:
+    # rejected; a pair beyond its own: outlier) [s], 1e-9 .. 1e-3; robust fit tolerances.
     tdoa_tolerance: 2.0e-05
+    tdoa_outlier_abs: 1.0e-05            # residual below which a pair is never an outlier [s]
+    tdoa_outlier_sigma: 4.0              # outlier threshold in robust standard deviations [-]
+    tdoa_norm_tolerance: 0.2             # largest accepted | |d_hat| - 1 | (plane-wave fit) [-]
+    # Steady-clock watchdog: command when no AHRS sample came for this long [s wall].
+    watchdog_period: 0.05
+    # use_sim_time only: no AHRS message for this many wall seconds -> safe output [s wall].
+    stall_timeout: 1.0
     # ROS-side frames: ned_frd (paper) or enu_flu (REP-103); same as every other node. Read-only.
     frame_convention: ned_frd
     body_frame_id: ""                    # empty: base_link_frd / base_link. Read-only.

@@ -13,6 +13,7 @@ simulator:
     # loop, deterministic); needs the controller's control_rate 0.0. Read-only.
     lockstep: true
     lockstep_timeout: 1.0                # [s wall] then go on with the held command (counted late)
+    fault_wait: 0.02                     # [s wall] scenario faults.stop_ahrs: wait per skipped sample
     start_timeout: 120.0                 # [s wall] wait for controller/state 'homing'. Read-only.
     start_delay: 0.0                     # [s wall] shortest t = 0 handshake (recording). Read-only.
     clock_period: 0.0                    # [s sim] period of /clock; 0.0 = every integration step

@@ -223,6 +223,7 @@ def write_run_files(scn: Scenario, workdir: Path, args: argparse.Namespace) -> d
                 "K3": [float(x) for x in gains.K3],
                 "use_current": bool(gains.use_current),
                 "saturate": bool(scn.opt("controller.saturate", False)),
+                "between_pings": str(scn.opt("usbl.between_pings", "hold")),
             },
         ),
         "simulator": _write_params(
@@ -233,9 +234,10 @@ def write_run_files(scn: Scenario, workdir: Path, args: argparse.Namespace) -> d
                 "scenario": str(scenario_file),
                 "rate": float(args.rate),
                 "lockstep": not args.no_lockstep,
+                "publish_range": bool(getattr(args, "range", False)),
                 "summary_file": str(workdir / "summary.json"),
                 "exit_on_end": True,
-                "start_delay": 2.0 if args.record else 0.0,
+                "start_delay": max(float(getattr(args, "start_delay", 0.0)), 2.0 if args.record else 0.0),
             },
         ),
     }
@@ -363,6 +365,20 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     add_scenario_arguments(p)
     p.add_argument("--record", metavar="FILE.mcap", help="record every topic to this MCAP file")
     p.add_argument("--json", action="store_true", help="print one JSON object with the results")
+    p.add_argument(
+        "--start-delay",
+        type=float,
+        default=0.0,
+        metavar="SECONDS",
+        help="shortest t = 0 handshake [s wall], so that subscribers started with the run (a test's probe) "
+        "are discovered before it begins (2 s with --record)",
+    )
+    p.add_argument(
+        "--range",
+        action="store_true",
+        help="the simulator also publishes usbl/range (as a transponder would): the controller slows "
+        "down near the pinger and declares arrival by range",
+    )
     p.add_argument(
         "--rate",
         type=float,

@@ -4,7 +4,8 @@ A scenario is a YAML mapping with the sections below (every key is documented in
 ``config/scenarios/paper_section6.yaml``). ``--set KEY=VALUE`` overrides address keys with dots and
 take YAML values (``--set scenario.current=[0.5,0,0]``). Every problem (missing or unknown key,
 wrong shape, coplanar array, non-positive gain) raises :class:`~auv_homing_ros.errors.ConfigError`
-whose message starts with the dotted key.
+whose message starts with the dotted key. The optional section ``faults`` (stream stops, NaN
+bursts, TDOA outliers) is read by the SIL simulator node only.
 """
 
 from __future__ import annotations
@@ -24,7 +25,14 @@ from auv_homing_ros.core.usbl import UsblArray, UsblGeometryError
 from auv_homing_ros.core.vehicle import VehicleParams, load_vehicle
 from auv_homing_ros.errors import ConfigError
 
-__all__ = ["Scenario", "apply_overrides", "load_array", "load_scenario", "parse_scenario"]
+__all__ = [
+    "OPTIONAL_SECTIONS",
+    "Scenario",
+    "apply_overrides",
+    "load_array",
+    "load_scenario",
+    "parse_scenario",
+]
 
 Check = Callable[[str, Any], Any]
 
@@ -95,6 +103,7 @@ def _any(key: str, value: Any) -> Any:
 _positive = _number(lambda x: x > 0, "positive")
 _non_negative = _number(lambda x: x >= 0, "non-negative")
 _probability = _number(lambda x: 0 <= x < 1, "in [0, 1)")
+_interval = _vector(2, lambda a: bool(0 <= a[0] < a[1]), "an interval [t0, t1] of sim time [s], 0 <= t0 < t1")
 
 #: The schema: section → key → (check, required). Defaults live in the scenario files, not here.
 SCHEMA: dict[str, dict[str, tuple[Check, bool]]] = {
@@ -139,7 +148,18 @@ SCHEMA: dict[str, dict[str, tuple[Check, bool]]] = {
         "dt": (_positive, True),
         "log_period": (_positive, False),
     },
+    # Faults the SIL simulator node injects (the core simulation ignores them). Intervals are
+    # [t0, t1] of sim time [s], the fault active for t0 <= t < t1.
+    "faults": {
+        "stop_ahrs": (_interval, False),  # no ahrs/imu messages
+        "stop_tdoa": (_interval, False),  # no pings (usbl/arrivals)
+        "bottom_lock_loss": (_interval, False),  # no dvl/velocity (dvl/water_velocity continues)
+        "nan_burst_imu": (_interval, False),  # ahrs/imu with NaN attitude and rates
+        "outlier_rate": (_probability, False),  # fraction of TDOA pairs corrupted per ping [-]
+    },
 }
+#: Sections that may be absent (then empty).
+OPTIONAL_SECTIONS = frozenset({"faults"})
 _TOP_LEVEL = {*SCHEMA, "vehicle", "description"}
 
 
@@ -231,6 +251,8 @@ def parse_scenario(raw: Any, source: str = "<scenario>") -> Scenario:
     clean: dict[str, Any] = {}
     for section, keys in SCHEMA.items():
         values = raw.get(section)
+        if values is None and section in OPTIONAL_SECTIONS:
+            values = {}
         if not isinstance(values, dict):
             raise ConfigError(f"{section}: missing section (a mapping with keys {', '.join(sorted(keys))})")
         extra = sorted(set(values) - set(keys))

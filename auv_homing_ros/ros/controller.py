@@ -1,14 +1,34 @@
-"""controller: the homing law on every AHRS sample → ``controller/wrench``.
+"""controller: one :class:`~auv_homing_ros.core.supervisor.Supervisor` → ``controller/wrench``.
 
-Inputs (sensor-data QoS): ``usbl/tdoa`` (Δ, paper pair order), ``dvl/velocity`` (v over ground),
-``dvl/water_velocity`` (v_r through water), ``ahrs/imu`` (attitude, ω); ``usbl/geometry``
-(latched) from the driver. On every AHRS sample (or every ``1/control_rate`` seconds of AHRS stamps
-when ``control_rate`` > 0) the node evaluates the law of ``core/control.py`` once with the latest
-TDOA and DVL values and publishes the wrench stamped with the AHRS sample's stamp.
+The node is thin: ROS parameters → :class:`SupervisorParams`, each message → ``sup.on_*`` (after the
+frame conversion of :mod:`auv_homing_ros.ros.conversions`), ``sup.command(now)`` → the wrench.
+Validation, timeouts, the degraded and safe modes, between-pings rotation and arrival are the
+supervisor's (its module docstring is the reference).
 
-Output: ``controller/wrench`` (force.x = τ_u, torque.y = τ_q, torque.z = τ_r), ``controller/state``
-(latched word: ``waiting``, ``homing``, ``disabled``), ``/diagnostics``. While not homing the wrench
-is all zeros. Service ``~/enable`` (std_srvs/SetBool) enables and disables homing.
+Inputs (sensor-data QoS): ``usbl/tdoa`` (Δ, paper pair order; no header: stamped with the node's
+ROS clock at reception, made strictly increasing), ``dvl/velocity`` (v over ground),
+``dvl/water_velocity`` (v_r through water), ``ahrs/imu`` (attitude, ω), optional ``usbl/range``
+(sensor_msgs/Range, range array centre → pinger [m], for slowing down and arrival);
+``usbl/geometry`` (latched) from the driver.
+
+Clocks. ``received``/``now`` of the supervisor are the steady clock in real operation and the node
+clock (sim time from ``/clock``) under ``use_sim_time``; stamps are the messages' header stamps.
+
+Output. On every AHRS sample (or every ``1/control_rate`` seconds of AHRS stamps when
+``control_rate`` > 0) one ``controller/wrench`` (force.x = τ_u [N], torque.y = τ_q [N m],
+torque.z = τ_r [N m], body frame) stamped with the AHRS stamp. A watchdog also commands when no
+command was made for ``watchdog_period`` (stamped with the ROS clock), so a stale AHRS still gives
+the safe output (τ = 0) within ``ahrs_timeout`` + ``watchdog_period``: a steady-clock timer in real
+operation; under ``use_sim_time`` it is checked on sim time at every input message, after
+``ahrs_timeout`` + ``watchdog_period`` without a command (a stopped AHRS in SIL). Under
+``use_sim_time`` the sim clock stops when the simulator dies: when no AHRS message arrived for
+``stall_timeout`` wall seconds the steady timer publishes τ = 0 and the state ``safe``.
+
+``controller/state`` (latched word, on every change and with each ``/diagnostics`` report):
+``waiting`` (``usbl/geometry`` not verified yet), then the supervisor's ``homing``, ``degraded``,
+``safe``, ``arrived``, ``disabled``. ``/diagnostics``: the supervisor's entries (``homing``,
+``tdoa``, ``ahrs``, ``dvl_ground``, ``dvl_water``, ``range``, ``arrival``). Service ``~/enable``
+(std_srvs/SetBool) enables and disables homing (re-enabling clears an arrival).
 
 The node refuses to start (exit status 2) when the driver's ``usbl/geometry`` differs from its own
 array (fingerprint of receivers, offset, sound speed and pair order): a silently wrong direction is
@@ -17,8 +37,8 @@ worse than no command.
 
 from __future__ import annotations
 
+import math
 import sys
-import time
 from collections import Counter
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -26,20 +46,14 @@ from typing import Any
 import numpy as np
 from geometry_msgs.msg import TwistWithCovarianceStamped, WrenchStamped
 from rclpy.node import Node
-from sensor_msgs.msg import Imu
+from sensor_msgs.msg import Imu, Range
 from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import SetBool
 
 from auv_homing_ros.core.control import ControlGains, HomingController
-from auv_homing_ros.core.geometry import quat_normalize, rot_from_quat
+from auv_homing_ros.core.supervisor import HomingState, Supervisor, SupervisorParams
 from auv_homing_ros.core.usbl import UsblArray
-from auv_homing_ros.core.usbl_input import (
-    Rejection,
-    RejectReason,
-    load_array_file,
-    resolve_array_file,
-    validate_tdoa,
-)
+from auv_homing_ros.core.usbl_input import load_array_file, resolve_array_file
 from auv_homing_ros.core.vehicle import VehicleParams, load_vehicle
 from auv_homing_ros.errors import ConfigError
 from auv_homing_ros.ros import conversions as conv
@@ -56,9 +70,10 @@ from auv_homing_ros.ros.params import (
     package_share_path,
     parameter_error,
     run_node,
+    steady_clock,
 )
 
-__all__ = ["PARAMETERS", "HomingControllerNode", "main"]
+__all__ = ["PARAMETERS", "SUPERVISOR_PARAMETERS", "HomingControllerNode", "main", "supervisor_params"]
 
 
 def _k1_problem(value: Any) -> str | None:
@@ -69,6 +84,158 @@ def _positive(value: Any) -> str | None:
     if isinstance(value, list | tuple):
         return None if all(x > 0.0 for x in value) else "every element must be > 0"
     return None if value > 0.0 else "must be > 0"
+
+
+#: The supervisor's parameters (read-only: its timers and filters are built at start), in
+#: the supervisor's units. Names are SupervisorParams fields, except the TDOA check's
+#: (``tdoa_tolerance``, ``tdoa_outlier_abs``, ``tdoa_outlier_sigma``, ``tdoa_norm_tolerance``) and
+#: ``between_pings`` (``rotate_between_pings``).
+SUPERVISOR_PARAMETERS: tuple[ParamSpec, ...] = (
+    *(
+        ParamSpec(name, default, description, min=lo, max=hi, read_only=True)
+        for name, default, description, lo, hi in (
+            ("tdoa_timeout", 3.0, "no accepted ping for this long → safe output (τ = 0) [s]", 0.01, 600.0),
+            (
+                "ahrs_timeout",
+                0.2,
+                "no accepted AHRS sample for this long → safe output (τ = 0) [s]",
+                0.001,
+                60.0,
+            ),
+            (
+                "dvl_ground_timeout",
+                1.0,
+                "no accepted velocity over ground for this long = bottom lock lost → degraded [s]",
+                0.001,
+                600.0,
+            ),
+            (
+                "dvl_water_timeout",
+                1.0,
+                "no accepted velocity through water for this long = water track lost [s]",
+                0.001,
+                600.0,
+            ),
+            ("range_timeout", 3.0, "a range older than this is not used [s]", 0.01, 600.0),
+            (
+                "current_hold_timeout",
+                60.0,
+                "after bottom lock is lost, home with the filtered current estimate this long, then the "
+                "Section IV law (current ignored) [s]",
+                0.0,
+                3600.0,
+            ),
+            (
+                "current_filter_tau",
+                10.0,
+                "time constant of the low-pass filter of the current estimate in the world frame NED [s]",
+                0.001,
+                3600.0,
+            ),
+            ("quat_norm_tolerance", 0.01, "largest accepted |‖q‖ − 1| of an AHRS quaternion [-]", 1e-6, 0.5),
+            ("max_rate", 10.0, "largest accepted AHRS angular rate component [rad/s]", 0.01, 100.0),
+            ("max_dvl_speed", 20.0, "largest accepted DVL velocity component [m/s]", 0.01, 100.0),
+            (
+                "arrival_radius",
+                1.0,
+                "range at or below which arrival is declared (needs a range) [m]",
+                0.01,
+                1000.0,
+            ),
+            (
+                "slow_radius",
+                20.0,
+                "range below which the desired speed is reduced (needs a range; 0: never) [m]",
+                0.0,
+                10000.0,
+            ),
+            ("slow_min_speed", 0.5, "lowest desired speed while slowing down [m/s]", 0.01, 20.0),
+            (
+                "overflight_detection",
+                True,
+                "declare arrival on overflight (works without range) [bool]",
+                None,
+                None,
+            ),
+            (
+                "overflight_arm_dx",
+                0.7,
+                "overflight detection arms once a ping has d_x ≥ this (body FRD) [-]",
+                -1.0,
+                1.0,
+            ),
+            (
+                "overflight_dx",
+                0.0,
+                "a ping with d_x below this has the pinger behind (body FRD) [-]",
+                -1.0,
+                1.0,
+            ),
+            (
+                "overflight_time",
+                3.0,
+                "the pinger must stay behind in every ping for this long to declare arrival [s]",
+                0.0,
+                600.0,
+            ),
+            (
+                "attitude_max_gap",
+                0.1,
+                "a ping stamp may be this far past the newest AHRS stamp to take that attitude as R_ping [s]",
+                1e-4,
+                10.0,
+            ),
+            (
+                "tdoa_tolerance",
+                2e-5,
+                "allowed excess of |TDOA| over a pair's baseline / sound speed (a whole ping beyond the "
+                "longest baseline is rejected, a pair beyond its own is an outlier) [s]",
+                1e-9,
+                1e-3,
+            ),
+            (
+                "tdoa_outlier_abs",
+                10e-6,
+                "residual below which a TDOA pair is never an outlier [s]",
+                1e-9,
+                1e-3,
+            ),
+            ("tdoa_outlier_sigma", 4.0, "outlier threshold in robust standard deviations [-]", 0.5, 100.0),
+            (
+                "tdoa_norm_tolerance",
+                0.2,
+                "largest accepted |‖d̂‖ − 1| of the least-squares direction (plane-wave consistency) [-]",
+                1e-4,
+                1.0,
+            ),
+        )
+    ),
+    ParamSpec(
+        "between_pings",
+        "rotate",
+        "between pings: 'rotate' the last direction with the attitude change since the ping, or 'hold' it",
+        choices=("rotate", "hold"),
+        read_only=True,
+    ),
+)
+
+_RENAMED = {
+    "tdoa_tolerance": "tdoa_check.baseline_tolerance",
+    "tdoa_outlier_abs": "tdoa_check.outlier_abs",
+    "tdoa_outlier_sigma": "tdoa_check.outlier_sigma",
+    "tdoa_norm_tolerance": "tdoa_check.norm_tolerance",
+}
+
+
+def supervisor_params(values: Mapping[str, Any]) -> SupervisorParams:
+    """The :class:`SupervisorParams` of the node's parameter ``values`` (raises ConfigError)."""
+    flat: dict[str, Any] = {}
+    for spec in SUPERVISOR_PARAMETERS:
+        if spec.name == "between_pings":
+            flat["rotate_between_pings"] = values[spec.name] == "rotate"
+        else:
+            flat[_RENAMED.get(spec.name, spec.name)] = values[spec.name]
+    return SupervisorParams.from_mapping(flat)
 
 
 #: Every parameter of the node (documented again in config/controller.yaml).
@@ -131,13 +298,6 @@ PARAMETERS: tuple[ParamSpec, ...] = (
         "wait for usbl/geometry and refuse to start when it differs from this node's array [bool]",
         read_only=True,
     ),
-    ParamSpec(
-        "tdoa_tolerance",
-        2e-5,
-        "allowed excess of |TDOA| over a pair's baseline / sound speed before a TDOA array is rejected [s]",
-        min=0.0,
-        max=1e-3,
-    ),
     frame_convention_spec(),
     ParamSpec(
         "body_frame_id",
@@ -151,6 +311,25 @@ PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec(
         "warn_period", 5.0, "shortest interval between warnings about rejected input [s]", min=0.1, max=3600.0
     ),
+    ParamSpec(
+        "watchdog_period",
+        0.05,
+        "steady-clock watchdog: command (and so time out stale inputs) when no AHRS sample came for this "
+        "long [s, wall]",
+        min=0.005,
+        max=1.0,
+        read_only=True,
+    ),
+    ParamSpec(
+        "stall_timeout",
+        1.0,
+        "use_sim_time only: no AHRS message for this many wall seconds (simulator or /clock stopped) "
+        "→ safe output [s, wall]",
+        min=0.05,
+        max=60.0,
+        read_only=True,
+    ),
+    *SUPERVISOR_PARAMETERS,
 )
 
 
@@ -170,26 +349,31 @@ class HomingControllerNode(Node):
             self.vehicle: VehicleParams = load_vehicle(p["vehicle"])
         except ConfigError as exc:
             raise parameter_error(self, "vehicle", exc) from exc
+        try:
+            sup_params = supervisor_params(p.values)
+        except ConfigError as exc:
+            raise parameter_error(self, "supervisor", exc) from exc
         self.frames = conv.Frames.create(p["frame_convention"], body_frame_id=p["body_frame_id"])
         self._convention = self.frames.convention
-        self._P = self.array.model.P  # H_Q⁻¹ H_Rᵀ for the TDOA check's direction fit
-        self._law = self._make_law()
-        self._warm_up()
+        law = self._make_law()
+        self._warm_up(law)
+        self.sup = Supervisor(self.array, law, sup_params, enabled=bool(p["start_enabled"]))
 
-        # Latest inputs (paper frames) and bookkeeping.
-        self._tdoa: np.ndarray | None = None
-        self._v: np.ndarray | None = None
-        self._v_r: np.ndarray | None = None
-        self._received: dict[str, float] = {}
-        self._rejected: Counter[str] = Counter()
-        self._last_rejection = ""
-        self._ahrs_samples = 0
-        self._commands = 0
-        self._last_tau = np.zeros(3)
-        self._last_V1 = float("nan")
-        self._last_command_stamp: float | None = None
-        self._enabled = bool(p["start_enabled"])
+        self._sim_time = bool(self.get_parameter("use_sim_time").value)
+        # Timeouts run on a clock that does not stall: steady time, or sim time in SIL.
+        self._timeout_clock = self.get_clock() if self._sim_time else steady_clock()
+        self._wall = steady_clock()
         self._geometry_ok = not p["require_geometry"]
+        self._tdoa_stamp = -math.inf
+        self._bad_messages: Counter[str] = Counter()
+        self._last_ahrs_wall: float | None = None
+        self._last_publish_wall = -math.inf
+        self._last_command_time = -math.inf
+        self._stalled = False
+        self._last_command_stamp: float | None = None
+        self._last_tau = np.zeros(3)
+        self._last_V1 = math.nan
+        self._commands = 0
         self._state = ""
         self.params.on_change(self._on_parameters)
 
@@ -201,14 +385,17 @@ class HomingControllerNode(Node):
             TwistWithCovarianceStamped, "dvl/water_velocity", self._on_dvl_water, SENSOR_QOS
         )
         self.create_subscription(Imu, "ahrs/imu", self._on_imu, SENSOR_QOS)
+        self.create_subscription(Range, "usbl/range", self._on_range, SENSOR_QOS)
         if p["require_geometry"]:
             self.create_subscription(String, "usbl/geometry", self._on_geometry, LATCHED_QOS)
         self.create_service(SetBool, "~/enable", self._on_enable)
+        self.create_timer(float(p["watchdog_period"]), self._watchdog, clock=steady_clock())
         self._diagnostics = DiagnosticsReporter(self, self._report, p["diagnostics_period"])
-        self._update_state()
+        self._set_state("waiting" if not self._geometry_ok else self.sup.state.value)
         self.get_logger().info(
             f"array {p['array']!r} (fingerprint {self.array.fingerprint()}), vehicle {p['vehicle']!r}, "
-            f"{self._law_name()}; homing {'enabled' if self._enabled else 'disabled'}"
+            f"{self._law_name()}; homing {'enabled' if self.sup.enabled else 'disabled'}; timeouts on "
+            f"{'sim' if self._sim_time else 'steady'} time"
             + ("; waiting for usbl/geometry" if p["require_geometry"] else "")
         )
 
@@ -237,26 +424,36 @@ class HomingControllerNode(Node):
             else "Section IV law (current ignored)"
         )
 
-    def _warm_up(self) -> None:
+    def _warm_up(self, law: HomingController) -> None:
         """Evaluate the law once so that numba compiles (or loads its cache) before the first sample."""
         e1 = np.array([1.0, 0.0, 0.0])
         v = e1 * float(self.params["desired_speed"])
-        self._law.compute(self.array.tdoa_from_direction(e1), v, v, np.zeros(3), np.eye(3))
+        law.compute(self.array.tdoa_from_direction(e1), v, v, np.zeros(3), np.eye(3))
 
     def _on_parameters(self, changed: Mapping[str, Any]) -> None:
         if changed.keys() & {"desired_speed", "K1", "k2", "K3", "use_current", "saturate"}:
-            self._law = self._make_law()
+            law = self._make_law()
+            self.sup.controller = law
+            self.sup.gains = law.gains
             self.get_logger().info(f"law updated: {dict(changed)}")
+
+    # ---------------------------------------------------------------------------------------------
+    # Clocks
+
+    def _now(self) -> float:
+        """The supervisor's time [s]: steady time, or sim time under use_sim_time."""
+        return float(self._timeout_clock.now().nanoseconds) * 1e-9
+
+    def _ros_now(self) -> float:
+        """The node's ROS clock [s] (the time base of the header stamps)."""
+        return float(self.get_clock().now().nanoseconds) * 1e-9
 
     # ---------------------------------------------------------------------------------------------
     # Inputs
 
-    def _reject(self, source: str, reason: str, detail: str) -> None:
-        self._rejected[f"{source}_{reason}"] += 1
-        self._last_rejection = f"{source}: {reason}: {detail}"
+    def _refused(self, source: str, reason: str, detail: str) -> None:
         self.get_logger().warning(
-            f"rejected {source} ({reason}): {detail} [{sum(self._rejected.values())} rejected so far]",
-            throttle_duration_sec=float(self.params["warn_period"]),
+            f"rejected {source} ({reason}): {detail}", throttle_duration_sec=float(self.params["warn_period"])
         )
 
     def _on_geometry(self, msg: String) -> None:
@@ -279,139 +476,167 @@ class HomingControllerNode(Node):
         if not self._geometry_ok:
             self._geometry_ok = True
             self.get_logger().info(f"usbl/geometry matches (fingerprint {info.fingerprint}, {info.source!r})")
-            self._update_state()
 
     def _on_tdoa(self, msg: Float64MultiArray) -> None:
         try:
             tdoa = conv.parse_tdoa(msg)
         except conv.MessageError as exc:
-            self._reject("tdoa", RejectReason.BAD_MESSAGE.value, str(exc))
+            self._bad_messages["tdoa"] += 1
+            self._refused("tdoa", "bad_message", str(exc))
             return
-        result = validate_tdoa(tdoa, self.array, float(self.params["tdoa_tolerance"]), self._P)
-        if isinstance(result, Rejection):
-            self._reject("tdoa", result.reason.value, result.detail)
-            return
-        self._tdoa = np.ascontiguousarray(result.tdoa)
-        self._received["tdoa"] = time.monotonic()
-        if self._state == "waiting":
-            self._update_state()
+        # usbl/tdoa has no header: the reception time on the ROS clock, strictly increasing.
+        self._tdoa_stamp = stamp = max(self._ros_now(), self._tdoa_stamp + 1e-9)
+        out = self.sup.on_tdoa(stamp, tdoa, received=self._now())
+        if not out.accepted:
+            self._refused("tdoa", out.reason, out.detail)
+        self._sim_watchdog()
 
-    def _dvl(self, msg: TwistWithCovarianceStamped, source: str) -> np.ndarray | None:
-        sample = conv.parse_twist(msg, self._convention)
-        if not sample.linear_valid:
-            self._reject(source, "invalid", "the sender marked the velocity invalid (covariance[0] = -1)")
-            return None
-        if not np.all(np.isfinite(sample.linear)):
-            self._reject(source, "non_finite", "a velocity component is NaN or infinite")
-            return None
-        self._received[source] = time.monotonic()
-        return sample.linear
+    def _on_dvl(self, msg: TwistWithCovarianceStamped, ground: bool) -> None:
+        s = conv.parse_twist(msg, self._convention)
+        cov = s.covariance[:3, :3]  # [0, 0] = −1 (sender: invalid) is rejected by the supervisor
+        if ground:
+            out = self.sup.on_dvl_ground(s.stamp, s.linear, cov, received=self._now())
+        else:
+            out = self.sup.on_dvl_water(s.stamp, s.linear, cov, received=self._now())
+        if not out.accepted and out.reason != "stale_stamp":
+            self._refused("dvl_ground" if ground else "dvl_water", out.reason, out.detail)
+        self._sim_watchdog()
 
     def _on_dvl_ground(self, msg: TwistWithCovarianceStamped) -> None:
-        v = self._dvl(msg, "dvl_velocity")
-        if v is not None:
-            self._v = v
-            if self._state == "waiting":
-                self._update_state()
+        self._on_dvl(msg, ground=True)
 
     def _on_dvl_water(self, msg: TwistWithCovarianceStamped) -> None:
-        v_r = self._dvl(msg, "dvl_water_velocity")
-        if v_r is not None:
-            self._v_r = v_r
-            if self._state == "waiting":
-                self._update_state()
+        self._on_dvl(msg, ground=False)
+
+    def _on_range(self, msg: Range) -> None:
+        stamp, range_m = conv.parse_range(msg)
+        out = self.sup.on_range(stamp, range_m, received=self._now())
+        if not out.accepted and out.reason != "stale_stamp":
+            self._refused("range", out.reason, out.detail)
+        self._sim_watchdog()
 
     def _on_imu(self, msg: Imu) -> None:
-        """One AHRS sample: one evaluation of the law (unless decimated), one wrench."""
+        """One AHRS sample: one supervisor command (unless decimated), one wrench."""
         s = conv.parse_imu(msg, self._convention)
-        self._ahrs_samples += 1
-        if not (np.all(np.isfinite(s.q)) and np.all(np.isfinite(s.omega))):
-            self._reject("ahrs", "non_finite", "attitude or angular velocity is NaN or infinite")
-            return
-        self._received["ahrs"] = time.monotonic()
+        self._last_ahrs_wall = self._wall_now()
+        if self._stalled:
+            self._stalled = False
+            self.get_logger().info("AHRS messages again after a stall")
+        out = self.sup.on_ahrs(s.stamp, s.q, s.omega, received=self._now())
+        if not out.accepted and out.reason != "stale_stamp":
+            self._refused("ahrs", out.reason, out.detail)
         rate = float(self.params["control_rate"])
         last = self._last_command_stamp
         if rate > 0.0 and last is not None and last <= s.stamp < last + 1.0 / rate - 1e-9:
             return
         self._last_command_stamp = s.stamp
-        tau = np.zeros(3)
-        if self._state == "homing":
-            assert self._tdoa is not None and self._v is not None and self._v_r is not None
-            out = self._law.compute(
-                self._tdoa, self._v, self._v_r, s.omega, rot_from_quat(quat_normalize(s.q))
-            )
-            tau = out.tau
+        self._command(s.stamp)
+
+    def _wall_now(self) -> float:
+        return float(self._wall.now().nanoseconds) * 1e-9
+
+    # ---------------------------------------------------------------------------------------------
+    # Output
+
+    def _sim_watchdog(self) -> None:
+        """Under use_sim_time: command when none was made for ahrs_timeout + watchdog_period [s sim].
+
+        (Longer than one AHRS period, so that it never adds commands between regular AHRS samples.)
+        """
+        quiet = float(self.params["ahrs_timeout"]) + float(self.params["watchdog_period"])
+        if self._sim_time and self._now() - self._last_command_time >= quiet:
+            self._command(self._ros_now())
+
+    def _command(self, stamp: float) -> None:
+        """Ask the supervisor, publish the wrench stamped ``stamp`` [s] and the state if it changed."""
+        self._last_command_time = now = self._now()
+        tau, state, out = self.sup.command(now)
+        word = state.value
+        if not self._geometry_ok:
+            tau, word = np.zeros(3), "waiting"
+        self._publish(tau, stamp)
+        if out is not None:
             self._last_V1 = float(out.V1)
-        self._wrench_pub.publish(conv.build_wrench(tau[0], tau[1], tau[2], s.stamp, self.frames))
-        self._last_tau = tau
+        self._set_state(word)
+
+    def _publish(self, tau: np.ndarray, stamp: float) -> None:
+        self._wrench_pub.publish(
+            conv.build_wrench(float(tau[0]), float(tau[1]), float(tau[2]), stamp, self.frames)
+        )
+        self._last_tau = np.asarray(tau, dtype=float)
+        self._last_publish_wall = self._wall_now()
         self._commands += 1
 
+    def _set_state(self, word: str) -> None:
+        if word != self._state:
+            if self._state:
+                self.get_logger().info(f"state: {word} ({self.sup.reason})")
+            self._state = word
+            self._state_pub.publish(conv.build_state(word))
+
+    def _watchdog(self) -> None:
+        """Steady-clock timer: command when the AHRS went quiet, so stale inputs give τ = 0."""
+        wall = self._wall_now()
+        if self._sim_time:
+            last = self._last_ahrs_wall
+            if last is not None and wall - last > float(self.params["stall_timeout"]):
+                if not self._stalled:
+                    self._stalled = True
+                    self.get_logger().error(
+                        f"no AHRS message for {wall - last:.2f} s wall time (simulator or /clock stopped): "
+                        "safe output"
+                    )
+                self._publish(np.zeros(3), self._ros_now())
+                self._set_state(HomingState.SAFE.value)
+        elif wall - self._last_publish_wall >= float(self.params["watchdog_period"]):
+            self._command(self._ros_now())
+
     def _on_enable(self, request: SetBool.Request, response: SetBool.Response) -> SetBool.Response:
-        self._enabled = bool(request.data)
-        self._update_state()
-        if not self._enabled:
+        self.sup.set_enabled(bool(request.data))
+        if not request.data:
             # Zero the thrusters now, not at the next AHRS sample.
-            stamp = self.get_clock().now().nanoseconds * 1e-9
-            self._wrench_pub.publish(conv.build_wrench(0.0, 0.0, 0.0, stamp, self.frames))
-            self._last_tau = np.zeros(3)
+            self._publish(np.zeros(3), self._ros_now())
+            self._set_state("waiting" if not self._geometry_ok else HomingState.DISABLED.value)
         response.success = True
-        response.message = f"homing {'enabled' if self._enabled else 'disabled'}; state {self._state}"
+        response.message = f"homing {'enabled' if self.sup.enabled else 'disabled'}; state {self._state}"
         self.get_logger().info(response.message)
         return response
 
     # ---------------------------------------------------------------------------------------------
-    # State and diagnostics
-
-    def _missing(self) -> list[str]:
-        missing = [] if self._geometry_ok else ["usbl/geometry"]
-        for name, value in (
-            ("usbl/tdoa", self._tdoa),
-            ("dvl/velocity", self._v),
-            ("dvl/water_velocity", self._v_r),
-        ):
-            if value is None:
-                missing.append(name)
-        return missing
-
-    def _update_state(self) -> None:
-        state = "disabled" if not self._enabled else ("waiting" if self._missing() else "homing")
-        if state != self._state:
-            self._state = state
-            self._state_pub.publish(conv.build_state(state))
-            if self._ahrs_samples:
-                self.get_logger().info(f"state: {state}")
+    # Diagnostics
 
     def _report(self) -> Sequence[StatusReport]:
-        now = time.monotonic()
-        if self._state == "homing":
-            level, message = conv.DiagnosticLevel.OK, f"homing ({self._law_name()})"
-        elif self._state == "disabled":
-            level, message = conv.DiagnosticLevel.OK, "homing disabled through ~/enable: zero wrench"
-        else:
-            level, message = conv.DiagnosticLevel.WARN, "waiting for " + ", ".join(self._missing())
-        if self._rejected and level is conv.DiagnosticLevel.OK:
-            message += f"; last rejected input: {self._last_rejection}"
-        values: dict[str, object] = {
-            "state": self._state,
-            "enabled": self._enabled,
-            "geometry": "verified" if self._geometry_ok else "waiting",
-            "fingerprint": self.array.fingerprint(),
-            "law": self._law_name(),
-            "ahrs_samples": self._ahrs_samples,
-            "commands": self._commands,
-            "tau_u": float(self._last_tau[0]),
-            "tau_q": float(self._last_tau[1]),
-            "tau_r": float(self._last_tau[2]),
-            "V1": self._last_V1,
-            "control_rate": float(self.params["control_rate"]),
-            "rejected_total": sum(self._rejected.values()),
-        }
-        for name in ("tdoa", "dvl_velocity", "dvl_water_velocity", "ahrs"):
-            t = self._received.get(name)
-            values[f"age_{name}_s"] = float("nan") if t is None else now - t
-        values.update({f"rejected_{k}": n for k, n in sorted(self._rejected.items())})
+        now = self._now()
+        reports: list[StatusReport] = []
+        for e in self.sup.diagnostics(now):
+            level, message = conv.DiagnosticLevel(int(e.level)), e.message
+            values: dict[str, object] = dict(e.values)
+            if e.name == "homing":
+                if not self._geometry_ok:
+                    level, message = conv.DiagnosticLevel.WARN, "waiting for usbl/geometry: zero wrench"
+                if self._stalled:
+                    level = conv.DiagnosticLevel.ERROR
+                    message = "safe: no AHRS message within stall_timeout (simulator or /clock stopped)"
+                values.update(
+                    {
+                        "published_state": self._state,
+                        "enabled": self.sup.enabled,
+                        "geometry": "verified" if self._geometry_ok else "waiting",
+                        "fingerprint": self.array.fingerprint(),
+                        "law": self._law_name(),
+                        "wrenches": self._commands,
+                        "tau_u": float(self._last_tau[0]),
+                        "tau_q": float(self._last_tau[1]),
+                        "tau_r": float(self._last_tau[2]),
+                        "V1": self._last_V1,
+                        "control_rate": float(self.params["control_rate"]),
+                        "clock": "sim" if self._sim_time else "steady",
+                        **{f"bad_messages_{k}": n for k, n in sorted(self._bad_messages.items())},
+                    }
+                )
+            reports.append(StatusReport(level, e.name, message, values))
         self._state_pub.publish(conv.build_state(self._state))
-        return [StatusReport(level, "control", message, values)]
+        return reports
 
 
 def main(args: Sequence[str] | None = None) -> int:

@@ -46,7 +46,7 @@ from geometry_msgs.msg import (
 )
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import Imu
+from sensor_msgs.msg import Imu, Range
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 
 from auv_homing_ros.core.usbl import UsblArray, UsblGeometryError
@@ -547,6 +547,32 @@ def parse_imu(msg: Imu, convention: FrameConvention) -> ImuSample:
         ocov,
         wcov,
     )
+
+
+# --------------------------------------------------------------------------------------------------
+# USBL / transponder: usbl/range (optional)
+
+
+def build_range(range_m: float, stamp: float, frames: Frames, max_range: float = 10000.0) -> Range:
+    """``usbl/range``: range from the USBL array centre to the pinger [m] (two-way travel time).
+
+    ``radiation_type`` ULTRASOUND, ``frame_id`` the body frame, ``min_range`` 0, ``field_of_view`` 2π
+    (omnidirectional) [rad], ``max_range`` [m].
+    """
+    msg = Range()
+    msg.header.stamp = time_to_msg(stamp)
+    msg.header.frame_id = frames.body_frame_id
+    msg.radiation_type = Range.ULTRASOUND
+    msg.field_of_view = float(2.0 * math.pi)
+    msg.min_range = 0.0
+    msg.max_range = float(max_range)
+    msg.range = float(range_m)
+    return msg
+
+
+def parse_range(msg: Range) -> tuple[float, float]:
+    """``(stamp [s], range [m])`` of a ``usbl/range`` message (validation is the supervisor's)."""
+    return time_from_msg(msg.header.stamp), float(msg.range)
 
 
 # --------------------------------------------------------------------------------------------------

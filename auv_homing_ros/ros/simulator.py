@@ -18,6 +18,15 @@ Start and end. Before t = 0 advances the node publishes the t = 0 sensors (stamp
 is within the scenario's arrival radius of the pinger, or at the time limit; it announces the end
 on ``/diagnostics`` and in the log, writes the JSON summary to ``summary_file`` (same keys as
 ``auv-homing simulate --json`` plus timing), and exits when ``exit_on_end`` is true.
+
+Faults (optional scenario section ``faults``; intervals [t0, t1] of sim time [s], active for
+t0 ≤ t < t1): ``stop_ahrs`` (no ``ahrs/imu``; in lockstep each skipped sample waits at most
+``fault_wait`` wall seconds for a watchdog wrench instead of its own), ``stop_tdoa`` (no pings),
+``bottom_lock_loss`` (no ``dvl/velocity``; ``dvl/water_velocity`` continues), ``nan_burst_imu``
+(``ahrs/imu`` with NaN attitude and rates), ``outlier_rate`` (fraction of TDOA pairs corrupted per
+ping: each arrival independently gets a multipath delay, uniform in 20..100 µs, with probability
+``1 − √(1 − outlier_rate)``, so that a pair is corrupted with probability ``outlier_rate``).
+The summary lists the controller states seen (``controller_states``, in order of change).
 """
 
 from __future__ import annotations
@@ -38,7 +47,7 @@ from rclpy.executors import Executor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import Imu
+from sensor_msgs.msg import Imu, Range
 from std_msgs.msg import Float64MultiArray, String
 
 from auv_homing_ros.core.geometry import rot_from_quat
@@ -99,6 +108,21 @@ PARAMETERS: tuple[ParamSpec, ...] = (
         "late) [s, wall]",
         min=0.001,
         max=60.0,
+    ),
+    ParamSpec(
+        "publish_range",
+        False,
+        "also publish usbl/range (range array centre → pinger, as a transponder's two-way travel time "
+        "would give) with every ping [bool]",
+        read_only=True,
+    ),
+    ParamSpec(
+        "fault_wait",
+        0.02,
+        "lockstep, during a scenario 'faults.stop_ahrs' interval: longest wait per skipped AHRS sample for a "
+        "watchdog wrench of the controller [s, wall]",
+        min=0.0,
+        max=1.0,
     ),
     ParamSpec(
         "start_timeout",
@@ -192,6 +216,11 @@ class SimulatorNode(Node):
         self.vehicle = scn.vehicle
         self.frames = conv.Frames.create(p["frame_convention"], p["world_frame_id"], p["body_frame_id"])
         self.rng = np.random.default_rng(self.cfg.seed)
+        self.faults: dict[str, Any] = dict(scn.raw.get("faults") or {})
+        rate = float(self.faults.get("outlier_rate", 0.0))
+        self._outlier_p = 1.0 - math.sqrt(1.0 - rate)
+        self._states_seen: list[str] = []
+        self._wrenches = 0
         self.x = initial_state(scn)
         self.k = 0
         self._gt_every = max(1, round(1.0 / (float(p["ground_truth_rate"]) * self.cfg.dt)))
@@ -218,6 +247,9 @@ class SimulatorNode(Node):
             TwistWithCovarianceStamped, "dvl/water_velocity", RELIABLE_QOS
         )
         self._arrivals_pub = self.create_publisher(Float64MultiArray, "usbl/arrivals", RELIABLE_QOS)
+        self._range_pub = (
+            self.create_publisher(Range, "usbl/range", RELIABLE_QOS) if p["publish_range"] else None
+        )
         self._truth_pub = self.create_publisher(Odometry, "sim/ground_truth", RELIABLE_QOS)
         self.create_subscription(WrenchStamped, "controller/wrench", self._on_wrench, SENSOR_QOS)
         self.create_subscription(String, "controller/state", self._on_state, STATE_QOS)
@@ -237,15 +269,25 @@ class SimulatorNode(Node):
         tau = w.tau
         if np.all(np.isfinite(tau)):
             self._tau = tau
+            self._wrenches += 1
             self._tau_stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
 
     def _on_state(self, msg: String) -> None:
         self._controller_state = conv.parse_state(msg)
+        if self._phase == "running" and (
+            not self._states_seen or self._states_seen[-1] != self._controller_state
+        ):
+            self._states_seen.append(self._controller_state)
+
+    def _fault(self, name: str, t: float) -> bool:
+        """Whether the interval fault ``name`` of the scenario is active at sim time ``t`` [s]."""
+        interval = self.faults.get(name)
+        return interval is not None and float(interval[0]) <= t < float(interval[1])
 
     # ---------------------------------------------------------------------------------------------
     # Sensors (the plant state x = [p, q, v_r, ω] in NED/FRD)
 
-    def _publish_dvl(self, stamp: float, R: np.ndarray) -> None:
+    def _publish_dvl(self, stamp: float, R: np.ndarray, ground: bool = True) -> None:
         v_r = self.x[7:10].copy()
         v = v_r + R.T @ self.truth.v_c_I
         sd = self.cfg.dvl_noise_std
@@ -254,10 +296,11 @@ class SimulatorNode(Node):
             v_r = v_r + sd * self.rng.standard_normal(3)
             v = v + sd * self.rng.standard_normal(3)
             cov = np.eye(3) * sd * sd
-        self._dvl_pub.publish(conv.build_twist(v, stamp, self.frames, linear_covariance=cov))
+        if ground:
+            self._dvl_pub.publish(conv.build_twist(v, stamp, self.frames, linear_covariance=cov))
         self._water_pub.publish(conv.build_twist(v_r, stamp, self.frames, linear_covariance=cov))
 
-    def _publish_ping(self, R: np.ndarray) -> None:
+    def _publish_ping(self, R: np.ndarray, stamp: float | None = None) -> None:
         tr = self.truth
         t = arrival_times(
             tr.receivers, tr.offset, np.ascontiguousarray(self.x[0:3]), R, tr.pinger, tr.sound_speed
@@ -266,9 +309,18 @@ class SimulatorNode(Node):
             t = t + self.cfg.toa_noise_std * self.rng.standard_normal(t.shape[0])
         if self.cfg.toa_quantization > 0.0:
             t = np.round(t / self.cfg.toa_quantization) * self.cfg.toa_quantization
+        if self._outlier_p > 0.0:
+            hit = self.rng.random(t.shape[0]) < self._outlier_p
+            t = t + np.where(hit, self.rng.uniform(20e-6, 100e-6, t.shape[0]), 0.0)
         self._arrivals_pub.publish(conv.build_arrivals(t))
+        if self._range_pub is not None and stamp is not None:
+            rng = float(np.linalg.norm(tr.pinger - array_centre(self.x, tr.offset)))
+            self._range_pub.publish(conv.build_range(rng, stamp, self.frames))
 
-    def _publish_imu(self, stamp: float) -> None:
+    def _publish_imu(self, stamp: float, nan: bool = False) -> None:
+        if nan:
+            self._imu_pub.publish(conv.build_imu(np.full(4, np.nan), np.full(3, np.nan), stamp, self.frames))
+            return
         omega = self.x[10:13].copy()
         sd = self.cfg.gyro_noise_std
         cov = None
@@ -323,6 +375,7 @@ class SimulatorNode(Node):
         lockstep = bool(self.params["lockstep"])
         dt = cfg.dt
         self._phase = "running"
+        self._states_seen = [self._controller_state]
         self._wall_start = wall0 = time.monotonic()
         t = 0.0
         for k in range(cfg.n_steps + 1):
@@ -332,15 +385,21 @@ class SimulatorNode(Node):
             if k % self._clock_every == 0:
                 self._clock_pub.publish(conv.build_clock(t))
             if k % cfg.dvl_every == 0:
-                self._publish_dvl(t, R)
+                self._publish_dvl(t, R, ground=not self._fault("bottom_lock_loss", t))
             if (
                 k % cfg.ping_every == 0
                 and k > 0
                 and (cfg.ping_dropout == 0.0 or self.rng.random() >= cfg.ping_dropout)
+                and not self._fault("stop_tdoa", t)
             ):
-                self._publish_ping(R)
-            if k % cfg.ahrs_every == 0:
-                self._publish_imu(t)
+                self._publish_ping(R, t)
+            if k % cfg.ahrs_every == 0 and self._fault("stop_ahrs", t):
+                # No sample, so no wrench of its own: take a watchdog wrench if one comes soon.
+                n = self._wrenches
+                wait = float(self.params["fault_wait"]) if lockstep else 0.0
+                self._spin_until(executor, lambda n=n: self._wrenches > n, time.monotonic() + wait)  # type: ignore[misc]
+            elif k % cfg.ahrs_every == 0:
+                self._publish_imu(t, nan=self._fault("nan_burst_imu", t))
                 if lockstep:
                     stamp = _ns(t)
                     timeout = time.monotonic() + float(self.params["lockstep_timeout"])
@@ -389,6 +448,9 @@ class SimulatorNode(Node):
             "late_commands": self._late,
             "lockstep": bool(self.params["lockstep"]),
             "frame_convention": self.frames.convention.value,
+            "range_end_m": self._range,
+            "faults": self.faults,
+            "controller_states": self._states_seen,
         }
         self._phase = "arrived" if self._arrived else "time limit"
         self.get_logger().info(

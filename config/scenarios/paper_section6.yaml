@@ -45,3 +45,11 @@ vehicle: sirene_like                    # preset in config/vehicles, a YAML path
 sim:
   dt: 0.01                              # [s] RK4 step
   log_period: 0.1                       # [s] log decimation
+# Optional fault injection, read by the SIL simulator node only (the core simulation ignores it).
+# Intervals are [t0, t1] of sim time [s], active for t0 <= t < t1; every key is optional.
+# faults:
+#   stop_ahrs: [20.0, 22.0]             # no ahrs/imu messages
+#   stop_tdoa: [30.0, 32.0]             # no pings
+#   bottom_lock_loss: [40.0, 60.0]      # no dvl/velocity (dvl/water_velocity continues)
+#   nan_burst_imu: [50.0, 50.5]         # ahrs/imu with NaN attitude and rates
+#   outlier_rate: 0.01                  # fraction of TDOA pairs corrupted (multipath) per ping [-]

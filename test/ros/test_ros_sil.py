@@ -72,7 +72,7 @@ def _sil_trajectory(launcher: ProcessLauncher, probe: RosProbe, frames: str) -> 
     sil = launcher.start_command(
         [
             "auv-homing", "sil", "paper_section6", "--json", "--frames", frames,
-            "--set", "scenario.duration=60.0", "--domain-id", _domain(),
+            "--set", "scenario.duration=60.0", "--domain-id", _domain(), "--start-delay", "2.0",
         ],
         name=f"sil_{frames}",
     )  # fmt: skip
