@@ -65,6 +65,7 @@ from auv_homing_ros.ros.params import (
     DiagnosticsReporter,
     ParamSpec,
     StatusReport,
+    array_specs,
     declare_parameters,
     frame_convention_spec,
     package_share_path,
@@ -240,16 +241,7 @@ def supervisor_params(values: Mapping[str, Any]) -> SupervisorParams:
 
 #: Every parameter of the node (documented again in config/controller.yaml).
 PARAMETERS: tuple[ParamSpec, ...] = (
-    ParamSpec(
-        "array",
-        "semi_spherical_17",
-        "hydrophone array, as the driver's: a preset name under config/arrays or the path of a YAML "
-        "file with keys receivers (N x 3, body FRD) [m] and offset (3) [m]",
-        read_only=True,
-    ),
-    ParamSpec(
-        "sound_speed", 1500.0, "speed of sound in water, Vp [m/s]", min=1300.0, max=1700.0, read_only=True
-    ),
+    *array_specs(),
     ParamSpec(
         "vehicle",
         "sirene_like",

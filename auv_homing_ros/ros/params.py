@@ -197,6 +197,26 @@ class ParamSpec:
         return self.check(value) if self.check is not None else None
 
 
+def array_specs() -> tuple[ParamSpec, ParamSpec]:
+    """Describe ``array`` and ``sound_speed``, declared alike by the driver and the controller (read-only).
+
+    Both nodes must load the same geometry; the controller checks it against the driver's
+    ``usbl/geometry`` fingerprint and refuses to start on a mismatch.
+    """
+    return (
+        ParamSpec(
+            "array",
+            "semi_spherical_17",
+            "hydrophone array: a preset name under config/arrays (semi_spherical_17, tetrahedral_4) or "
+            "the path of a YAML file with keys receivers (N x 3, body FRD) [m] and offset (3) [m]",
+            read_only=True,
+        ),
+        ParamSpec(
+            "sound_speed", 1500.0, "speed of sound in water, Vp [m/s]", min=1300.0, max=1700.0, read_only=True
+        ),
+    )
+
+
 def frame_convention_spec() -> ParamSpec:
     """Describe the ``frame_convention`` parameter every node declares (read-only)."""
     return ParamSpec(

@@ -46,6 +46,7 @@ from auv_homing_ros.ros.params import (
     DiagnosticsReporter,
     ParamSpec,
     StatusReport,
+    array_specs,
     declare_parameters,
     frame_convention_spec,
     package_share_path,
@@ -66,16 +67,7 @@ def _ip_literal(value: str) -> str | None:
 
 #: Every parameter of the node (documented again in config/usbl_driver.yaml).
 PARAMETERS: tuple[ParamSpec, ...] = (
-    ParamSpec(
-        "array",
-        "semi_spherical_17",
-        "hydrophone array: a preset name under config/arrays (semi_spherical_17, tetrahedral_4) or "
-        "the path of a YAML file with keys receivers (N x 3, body FRD) [m] and offset (3) [m]",
-        read_only=True,
-    ),
-    ParamSpec(
-        "sound_speed", 1500.0, "speed of sound in water, Vp [m/s]", min=1300.0, max=1700.0, read_only=True
-    ),
+    *array_specs(),
     ParamSpec(
         "input",
         "topic",
