@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -111,3 +113,17 @@ def test_realistic_sensors_scenario_arrives() -> None:
     r = simulate(load_scenario("realistic_sensors"))
     assert r.arrived and r.cpa <= 1.0
     assert r.path_length <= 1.07 * r.straight_distance
+
+
+def test_saturated_actuators_still_arrive(tmp_path: Path) -> None:
+    """With τ_q, τ_r limited to 400 N·m and the command clipped, the paper scenario still homes; the
+    limits are reached and drawn on the input figure."""
+    from auv_homing_ros.commands.simulate import plot_result
+
+    r = simulate(load_scenario("saturated_actuators"))
+    assert r.arrived and r.cpa <= 1.0
+    for key in ("tau_q", "tau_r"):
+        assert np.abs(r.log[key]).max() == pytest.approx(400.0)
+    assert np.abs(r.log["tau_u"]).max() <= 3000.0
+    paths = plot_result(r, str(tmp_path))
+    assert any(p.endswith("attitude_inputs.png") for p in paths)
