@@ -377,15 +377,15 @@ class DiagnosticsReporter:
 def make_executor() -> rclpy.executors.Executor:
     """The executor every node of the package spins in.
 
-    ``SingleThreadedExecutor`` by default. ``AUV_HOMING_EXECUTOR=events`` selects rclpy's
-    experimental ``EventsExecutor`` (C++, ``rclpy.experimental`` in Jazzy 7.1): a callback costs a
-    fraction of the classic executor's, which roughly doubles the SIL real-time factor, but on this
-    rclpy it can abort the process at exit ("Destroying callback manager with callbacks
-    remaining", seen once on SIGINT of usbl_driver in CI), so it is not the default. It supports
-    subscriptions, services and timers but no guard conditions, and its ``spin()`` does not return
-    on shutdown: nodes use :func:`spin_until_shutdown` with either executor.
+    rclpy's ``EventsExecutor`` (C++, ``rclpy.experimental`` in Jazzy 7.1) by default: a callback
+    costs a fraction of ``SingleThreadedExecutor``'s (whose wait set is rebuilt in Python for every
+    callback), which is what lets SIL run many times faster than real time (the test suite's
+    timings assume it). It supports subscriptions, services and timers but no guard conditions, and
+    its ``spin()`` does not return on shutdown: use :func:`spin_until_shutdown`. Destroyed with
+    callbacks still registered it aborts the process, so :func:`run_node` removes the node first.
+    ``AUV_HOMING_EXECUTOR=single`` selects the classic executor.
     """
-    kind = os.environ.get("AUV_HOMING_EXECUTOR", "single").strip().lower()
+    kind = os.environ.get("AUV_HOMING_EXECUTOR", "events").strip().lower()
     if kind == "single":
         return rclpy.executors.SingleThreadedExecutor()
     if kind != "events":
