@@ -24,6 +24,7 @@ import threading
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
+import rclpy.executors
 from geometry_msgs.msg import Vector3Stamped
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray, String
@@ -294,8 +295,13 @@ class UsblDriver(Node):
 
 
 def main(args: Sequence[str] | None = None) -> int:
-    """Entry point of the ``usbl_driver`` executable."""
-    return run_node(UsblDriver, args)
+    """Entry point of the ``usbl_driver`` executable.
+
+    The driver spins in ``SingleThreadedExecutor``: at about one ping a second it does not need the
+    EventsExecutor's speed, and with its UDP thread the EventsExecutor aborted at SIGINT/SIGTERM now
+    and then ("Destroying callback manager with callbacks remaining").
+    """
+    return run_node(UsblDriver, args, executor_factory=rclpy.executors.SingleThreadedExecutor)
 
 
 if __name__ == "__main__":
