@@ -38,9 +38,10 @@ isolation needs redundancy: it works well with the 17-receiver array.
 from __future__ import annotations
 
 import enum
+import math
 from collections import Counter
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -147,31 +148,58 @@ def _as_vector(x: Any) -> np.ndarray | TdoaRejection:
     return a
 
 
-def _geometry_problem(
-    H: np.ndarray, receivers_used: np.ndarray, params: TdoaCheckParams
-) -> TdoaRejection | None:
-    n_rec = int(np.count_nonzero(receivers_used))
+class _Subset(NamedTuple):
+    """What a fit on one pair subset S needs from the geometry alone (memoised per array and S)."""
+
+    H: np.ndarray
+    """(|S|, 3) rows of H_R [m]."""
+    pinv: np.ndarray
+    """(3, |S|) pseudo-inverse of H [1/m]: the least-squares d̂ = −Vp · pinv Δ_S."""
+    receivers: np.ndarray
+    """(N,) bool, the receivers the pairs of S involve."""
+    problem: TdoaRejection | None
+    """Why S cannot give a direction (too few receivers, coplanar), else None."""
+
+
+#: Memoised subsets per array; a ping usually uses all pairs, so the cache stays tiny.
+_MAX_SUBSETS = 256
+
+
+def _subset(array: UsblArray, used: np.ndarray, params: TdoaCheckParams) -> _Subset:
+    """The geometry of the pair subset ``used`` (M,) bool, from the array's memo when seen before."""
+    cache = array.subset_cache
+    key = used.tobytes() + repr(params.min_singular_ratio).encode()
+    hit = cache.get(key)
+    if isinstance(hit, _Subset):
+        return hit
+    H = np.asarray(array.H_R)[used]
+    rec = np.zeros(array.n_receivers, dtype=bool)
+    rec[array.pairs[used, 0]] = True
+    rec[array.pairs[used, 1]] = True
+    n_rec = int(np.count_nonzero(rec))
+    problem: TdoaRejection | None = None
+    pinv = np.zeros((3, H.shape[0]))
     if n_rec < 4 or H.shape[0] < 3:
-        return TdoaRejection(
+        problem = TdoaRejection(
             TdoaReject.TOO_FEW_RECEIVERS,
             f"{n_rec} receivers in {H.shape[0]} pairs remain; 4 non-coplanar receivers are needed",
         )
-    sv = np.linalg.svd(H, compute_uv=False)
-    if not (sv[0] > 0.0 and sv[-1] / sv[0] >= params.min_singular_ratio):
-        ratio = sv[-1] / sv[0] if sv[0] > 0.0 else 0.0
-        return TdoaRejection(
-            TdoaReject.COPLANAR_RECEIVERS,
-            f"the {n_rec} remaining receivers are coplanar or collinear (singular-value ratio "
-            f"{ratio:.1e} < {params.min_singular_ratio:g})",
-        )
-    return None
-
-
-def _receivers_of(pairs: np.ndarray, used: np.ndarray, n: int) -> np.ndarray:
-    rec = np.zeros(n, dtype=bool)
-    rec[pairs[used, 0]] = True
-    rec[pairs[used, 1]] = True
-    return rec
+    else:
+        sv = np.linalg.svd(H, compute_uv=False)
+        if not (sv[0] > 0.0 and sv[-1] / sv[0] >= params.min_singular_ratio):
+            ratio = sv[-1] / sv[0] if sv[0] > 0.0 else 0.0
+            problem = TdoaRejection(
+                TdoaReject.COPLANAR_RECEIVERS,
+                f"the {n_rec} remaining receivers are coplanar or collinear (singular-value ratio "
+                f"{ratio:.1e} < {params.min_singular_ratio:g})",
+            )
+        else:
+            pinv = np.linalg.pinv(H)
+    if len(cache) >= _MAX_SUBSETS:
+        cache.clear()
+    out = _Subset(H, pinv, rec, problem)
+    cache[key] = out
+    return out
 
 
 def robust_fit(
@@ -186,44 +214,43 @@ def robust_fit(
 
     ``tdoa`` (M,) [s] must be finite on the usable pairs (others are ignored). ``n_missing`` and
     ``n_bound`` are only copied into the result's counters. See the module docstring, steps 3–4.
+    The geometry of each pair subset (its rank check and pseudo-inverse) is computed once per array.
     """
-    H_R = np.asarray(array.H_R)
     Vp = array.sound_speed
-    n = array.n_receivers
     used = np.asarray(usable, dtype=bool).copy()
     n_valid = int(np.count_nonzero(used))
     max_removed = int(params.max_outlier_fraction * n_valid)
     removed = 0
     while True:
-        rec = _receivers_of(array.pairs, used, n)
-        H = H_R[used]
-        bad = _geometry_problem(H, rec, params)
-        if bad is not None:
+        sub = _subset(array, used, params)
+        if sub.problem is not None:
             if removed:
-                bad = TdoaRejection(bad.reason, f"{bad.detail} (after removing {removed} outlier pairs)")
-            return bad
-        b = -Vp * tdoa[used]  # H d = −Vp Δ
-        try:
-            d_hat = np.linalg.lstsq(H, b, rcond=None)[0]
-        except np.linalg.LinAlgError as exc:  # pragma: no cover - finite, full-rank input
-            return TdoaRejection(TdoaReject.NO_DIRECTION, f"least squares failed: {exc}")
-        resid = tdoa[used] + (H @ d_hat) / Vp
+                return TdoaRejection(
+                    sub.problem.reason, f"{sub.problem.detail} (after removing {removed} outlier pairs)"
+                )
+            return sub.problem
+        delta = tdoa[used]
+        d_hat = -Vp * (sub.pinv @ delta)  # least squares of H d = −Vp Δ
+        resid = delta + (sub.H @ d_hat) / Vp
         abs_res = np.abs(resid)
         k = int(np.argmax(abs_res))
+        worst = float(abs_res[k])
+        if worst <= params.outlier_abs:  # below every threshold: no need for the median
+            break
         threshold = max(params.outlier_abs, params.outlier_sigma * _MAD_TO_SIGMA * float(np.median(abs_res)))
-        if abs_res[k] <= threshold:
+        if worst <= threshold:
             break
         if removed >= max_removed:
             return TdoaRejection(
                 TdoaReject.INCONSISTENT_PLANE_WAVE,
                 f"removed {removed} of {n_valid} pairs and the worst residual is still "
-                f"{abs_res[k] * 1e6:.1f} µs > {threshold * 1e6:.1f} µs",
+                f"{worst * 1e6:.1f} µs > {threshold * 1e6:.1f} µs",
             )
         used[np.flatnonzero(used)[k]] = False
         removed += 1
 
-    norm = float(np.linalg.norm(d_hat))
-    if not (np.isfinite(norm) and norm > 1e-9):
+    norm = math.sqrt(float(d_hat @ d_hat))
+    if not (math.isfinite(norm) and norm > 1e-9):
         return TdoaRejection(TdoaReject.NO_DIRECTION, "least-squares direction is zero (all arrivals equal)")
     if abs(norm - 1.0) > params.norm_tolerance:
         return TdoaRejection(
@@ -235,10 +262,10 @@ def robust_fit(
     return TdoaFit(
         direction=d,
         direction_norm=norm,
-        tdoa_equivalent=-(H_R @ d) / Vp,
-        residual_rms=float(np.sqrt(np.mean(resid * resid))),
+        tdoa_equivalent=-(np.asarray(array.H_R) @ d) / Vp,
+        residual_rms=math.sqrt(float(resid @ resid) / resid.shape[0]),
         pairs_used=used,
-        receivers_used=_receivers_of(array.pairs, used, n),
+        receivers_used=sub.receivers,
         n_missing_receivers=n_missing,
         n_bound_outliers=n_bound,
         n_residual_outliers=removed,
@@ -249,8 +276,8 @@ def _bounds(
     tdoa: np.ndarray, usable: np.ndarray, array: UsblArray, params: TdoaCheckParams
 ) -> TdoaRejection | tuple[np.ndarray, int]:
     """Whole-ping bound (longest baseline) and per-pair bound; returns a rejection or the usable mask."""
-    baselines = np.linalg.norm(array.H_R, axis=1) / array.sound_speed
-    limit_all = float(np.max(baselines)) + params.baseline_tolerance
+    baselines = array.baselines / array.sound_speed
+    limit_all = array.max_tdoa + params.baseline_tolerance
     mag = np.where(usable, np.abs(np.where(usable, tdoa, 0.0)), 0.0)
     k = int(np.argmax(mag))
     if mag[k] > limit_all:

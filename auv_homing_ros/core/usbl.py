@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import hashlib
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import NamedTuple
 
 import numpy as np
@@ -138,10 +139,25 @@ class UsblArray:
         P = np.linalg.solve(self.H_Q, self.H_R.T)
         return UsblModel(np.ascontiguousarray(self.H_R), np.ascontiguousarray(P), self.sound_speed)
 
+    @cached_property
+    def baselines(self) -> np.ndarray:
+        """(M,) baseline lengths |r_i − r_j| per pair [m] (read-only; computed once per array)."""
+        b = np.linalg.norm(self.H_R, axis=1)
+        b.setflags(write=False)
+        return b
+
     @property
     def max_tdoa(self) -> float:
         """Largest physically possible |Δ|: the longest baseline over Vp [s]."""
-        return float(np.max(np.linalg.norm(self.H_R, axis=1)) / self.sound_speed)
+        return float(np.max(self.baselines) / self.sound_speed)
+
+    @cached_property
+    def subset_cache(self) -> dict[bytes, object]:
+        """Memo of per-pair-subset fit matrices, filled and read by :mod:`~auv_homing_ros.core.tdoa_check`.
+
+        (The array is immutable, so anything derived from its geometry can be kept with it.)
+        """
+        return {}
 
     def fingerprint(self) -> str:
         """A short hash of receivers, offset, sound speed and pair order (to match driver and controller).

@@ -185,20 +185,8 @@ def format_ping_line(stamp: float, arrivals: np.ndarray) -> str:
     return " ".join(parts)
 
 
-def _baselines(array: UsblArray) -> np.ndarray:
-    """|r_i − r_j| per pair [m], computed once per array object (H_R is read-only)."""
-    cached = _BASELINES.get(id(array))
-    if cached is None or cached[0] is not array:
-        cached = (array, np.linalg.norm(array.H_R, axis=1))
-        _BASELINES[id(array)] = cached
-    return cached[1]
-
-
-_BASELINES: dict[int, tuple[UsblArray, np.ndarray]] = {}
-
-
 def _check_tdoa(tdoa: np.ndarray, array: UsblArray, tolerance: float) -> Rejection | None:
-    limit = _baselines(array) / array.sound_speed + tolerance
+    limit = array.baselines / array.sound_speed + tolerance
     excess = np.abs(tdoa) - limit
     k = int(np.argmax(excess))
     if excess[k] > 0.0:

@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import math
 import sys
+import time
 from collections import Counter
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -434,6 +435,8 @@ class HomingControllerNode(Node):
 
     def _now(self) -> float:
         """The supervisor's time [s]: steady time, or sim time under use_sim_time."""
+        if not self._sim_time:
+            return time.monotonic()  # CLOCK_MONOTONIC, rclpy's steady time, without its objects
         return float(self._timeout_clock.now().nanoseconds) * 1e-9
 
     def _ros_now(self) -> float:
@@ -477,22 +480,25 @@ class HomingControllerNode(Node):
             self._refused("tdoa", "bad_message", str(exc))
             return
         # usbl/tdoa has no header: the reception time on the ROS clock, strictly increasing.
-        self._tdoa_stamp = stamp = max(self._ros_now(), self._tdoa_stamp + 1e-9)
-        out = self.sup.on_tdoa(stamp, tdoa, received=self._now())
+        now = self._now()
+        ros_now = now if self._sim_time else self._ros_now()
+        self._tdoa_stamp = stamp = max(ros_now, self._tdoa_stamp + 1e-9)
+        out = self.sup.on_tdoa(stamp, tdoa, received=now)
         if not out.accepted:
             self._refused("tdoa", out.reason, out.detail)
-        self._sim_watchdog()
+        self._sim_watchdog(now)
 
     def _on_dvl(self, msg: TwistWithCovarianceStamped, ground: bool) -> None:
         s = conv.parse_twist(msg, self._convention)
         cov = s.covariance[:3, :3]  # [0, 0] = −1 (sender: invalid) is rejected by the supervisor
+        now = self._now()
         if ground:
-            out = self.sup.on_dvl_ground(s.stamp, s.linear, cov, received=self._now())
+            out = self.sup.on_dvl_ground(s.stamp, s.linear, cov, received=now)
         else:
-            out = self.sup.on_dvl_water(s.stamp, s.linear, cov, received=self._now())
+            out = self.sup.on_dvl_water(s.stamp, s.linear, cov, received=now)
         if not out.accepted and out.reason != "stale_stamp":
             self._refused("dvl_ground" if ground else "dvl_water", out.reason, out.detail)
-        self._sim_watchdog()
+        self._sim_watchdog(now)
 
     def _on_dvl_ground(self, msg: TwistWithCovarianceStamped) -> None:
         self._on_dvl(msg, ground=True)
@@ -502,19 +508,21 @@ class HomingControllerNode(Node):
 
     def _on_range(self, msg: Range) -> None:
         stamp, range_m = conv.parse_range(msg)
-        out = self.sup.on_range(stamp, range_m, received=self._now())
+        now = self._now()
+        out = self.sup.on_range(stamp, range_m, received=now)
         if not out.accepted and out.reason != "stale_stamp":
             self._refused("range", out.reason, out.detail)
-        self._sim_watchdog()
+        self._sim_watchdog(now)
 
     def _on_imu(self, msg: Imu) -> None:
         """One AHRS sample: one supervisor command (unless decimated), one wrench."""
         s = conv.parse_imu(msg, self._convention)
-        self._last_ahrs_wall = self._wall_now()
+        self._last_ahrs_wall = wall = self._wall_now()
+        now = self._now()
         if self._stalled:
             self._stalled = False
             self.get_logger().info("AHRS messages again after a stall")
-        out = self.sup.on_ahrs(s.stamp, s.q, s.omega, received=self._now())
+        out = self.sup.on_ahrs(s.stamp, s.q, s.omega, received=now)
         if not out.accepted and out.reason != "stale_stamp":
             self._refused("ahrs", out.reason, out.detail)
         rate = float(self.params["control_rate"])
@@ -522,41 +530,46 @@ class HomingControllerNode(Node):
         if rate > 0.0 and last is not None and last <= s.stamp < last + 1.0 / rate - 1e-9:
             return
         self._last_command_stamp = s.stamp
-        self._command(s.stamp)
+        self._command(s.stamp, now, wall)
 
-    def _wall_now(self) -> float:
-        return float(self._wall.now().nanoseconds) * 1e-9
+    @staticmethod
+    def _wall_now() -> float:
+        """Steady time [s] (CLOCK_MONOTONIC, the same clock as rclpy's steady time)."""
+        return time.monotonic()
 
     # ---------------------------------------------------------------------------------------------
     # Output
 
-    def _sim_watchdog(self) -> None:
+    def _sim_watchdog(self, now: float) -> None:
         """Under use_sim_time: command when none was made for ahrs_timeout + watchdog_period [s sim].
 
         (Longer than one AHRS period, so that it never adds commands between regular AHRS samples.)
         """
         quiet = float(self.params["ahrs_timeout"]) + float(self.params["watchdog_period"])
-        if self._sim_time and self._now() - self._last_command_time >= quiet:
-            self._command(self._ros_now())
+        if self._sim_time and now - self._last_command_time >= quiet:
+            self._command(now, now)  # under sim time the node's clock is the supervisor's
 
-    def _command(self, stamp: float) -> None:
-        """Ask the supervisor, publish the wrench stamped ``stamp`` [s] and the state if it changed."""
-        self._last_command_time = now = self._now()
+    def _command(self, stamp: float, now: float | None = None, wall: float | None = None) -> None:
+        """Ask the supervisor, publish the wrench stamped ``stamp`` [s] and the state if it changed.
+
+        ``now`` is the supervisor's time and ``wall`` the steady time [s], when the caller has read them.
+        """
+        self._last_command_time = now = self._now() if now is None else now
         tau, state, out = self.sup.command(now)
         word = state.value
         if not self._geometry_ok:
             tau, word = np.zeros(3), "waiting"
-        self._publish(tau, stamp)
+        self._publish(tau, stamp, wall)
         if out is not None:
             self._last_V1 = float(out.V1)
         self._set_state(word)
 
-    def _publish(self, tau: np.ndarray, stamp: float) -> None:
+    def _publish(self, tau: np.ndarray, stamp: float, wall: float | None = None) -> None:
         self._wrench_pub.publish(
             conv.build_wrench(float(tau[0]), float(tau[1]), float(tau[2]), stamp, self.frames)
         )
         self._last_tau = np.asarray(tau, dtype=float)
-        self._last_publish_wall = self._wall_now()
+        self._last_publish_wall = self._wall_now() if wall is None else wall
         self._commands += 1
 
     def _set_state(self, word: str) -> None:

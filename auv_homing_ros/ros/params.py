@@ -404,7 +404,7 @@ def spin_until_shutdown(executor: rclpy.executors.Executor) -> None:
 def run_node(
     node_factory: Callable[[], Node],
     args: Sequence[str] | None = None,
-    executor_factory: Callable[[], rclpy.executors.Executor] | None = None,
+    executor_for: Callable[[Any], rclpy.executors.Executor] | None = None,
     spin: Callable[[Any, rclpy.executors.Executor], None] | None = None,
 ) -> int:
     """Run one node until SIGINT/SIGTERM; return the process exit status.
@@ -413,7 +413,10 @@ def run_node(
     (:class:`~auv_homing_ros.errors.ConfigError`, logged as one FATAL line ``error: ...`` naming
     the parameter). ``node_factory`` builds the node (declares parameters, may raise);
     ``spin(node, executor)``, when given, replaces ``executor.spin()`` (a node with its own loop,
-    like the simulator); returning from it ends the process normally.
+    like the simulator); returning from it ends the process normally. ``executor_for(node)``, when
+    given, picks the executor once the node exists (its configuration decides); otherwise
+    :func:`make_executor` is built first, so that a signal right after the node logs that it is up
+    interrupts ``spin()``, not the executor's constructor.
     """
     # Fast DDS publishes in the caller's thread: about half the CPU per message of its default
     # asynchronous mode here, and lower latency (measured in benchmarks/bench_ros.py).
@@ -425,8 +428,12 @@ def run_node(
     try:
         # The executor exists before the node logs that it is up, so a signal that arrives right
         # after that line interrupts spin(), not the executor's constructor.
-        executor = executor_factory() if executor_factory is not None else make_executor()
+        if executor_for is None:
+            executor = make_executor()
         node = node_factory()
+        if executor_for is not None:
+            executor = executor_for(node)
+        assert executor is not None
         executor.add_node(node)
         if spin is None:
             spin_until_shutdown(executor)
@@ -443,9 +450,14 @@ def run_node(
         if rclpy.utilities.ok():
             raise
     finally:
+        # Order matters for the EventsExecutor: it aborts the process when it is destroyed while
+        # entities are still registered with it, so the node leaves the executor first.
+        if executor is not None and node is not None:
+            executor.remove_node(node)
         if executor is not None:
             executor.shutdown(timeout_sec=1.0)
         if node is not None:
             node.destroy_node()
+        del executor
         rclpy.utilities.try_shutdown()
     return 0

@@ -26,6 +26,7 @@ from typing import Any
 
 import rclpy.executors
 from geometry_msgs.msg import Vector3Stamped
+from rclpy.executors import Executor
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray, String
 
@@ -50,6 +51,7 @@ from auv_homing_ros.ros.params import (
     array_specs,
     declare_parameters,
     frame_convention_spec,
+    make_executor,
     package_share_path,
     parameter_error,
     run_node,
@@ -297,11 +299,18 @@ class UsblDriver(Node):
 def main(args: Sequence[str] | None = None) -> int:
     """Entry point of the ``usbl_driver`` executable.
 
-    The driver spins in ``SingleThreadedExecutor``: at about one ping a second it does not need the
-    EventsExecutor's speed, and with its UDP thread the EventsExecutor aborted at SIGINT/SIGTERM now
-    and then ("Destroying callback manager with callbacks remaining").
+    With ``input: topic`` the driver spins in the package's executor (:func:`make_executor`, the
+    EventsExecutor: in SIL it handles a ping every step). With ``input: udp`` it spins in
+    ``SingleThreadedExecutor``: there a second thread (the UDP receiver) publishes, and with it the
+    EventsExecutor aborted at SIGINT/SIGTERM now and then ("Destroying callback manager with
+    callbacks remaining"); at about one ping a second the classic executor's cost does not matter.
     """
-    return run_node(UsblDriver, args, executor_factory=rclpy.executors.SingleThreadedExecutor)
+    return run_node(UsblDriver, args, executor_for=_executor_for)
+
+
+def _executor_for(node: UsblDriver) -> Executor:
+    """SingleThreadedExecutor for ``input: udp``, else the package's executor."""
+    return rclpy.executors.SingleThreadedExecutor() if node.params["input"] == "udp" else make_executor()
 
 
 if __name__ == "__main__":
