@@ -9,7 +9,9 @@
    evaluates the law and publishes ``controller/wrench``, this process receives it. Measured from
    just before ``publish`` to the wrench callback, one sample in flight at a time.
 3. SIL real-time factor of the paper scenario (``auv-homing sil paper_section6``), and of the same
-   scenario with realistic sensor rates (pings every 1 s, DVL at 10 Hz).
+   scenario with realistic sensor rates (pings every 1 s, DVL at 10 Hz), with the CPU the nodes
+   used per simulated second (a 20 s run is subtracted to remove the start-up), and the cap that
+   the cost of one message delivery (measured in 1) puts on the real-time factor.
 
 The measuring side uses the same executor for 1 and 2, so the two are comparable; 1 is given for
 both rclpy executors. Every process runs with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` on a
@@ -133,6 +135,43 @@ def _stop(proc: subprocess.Popen[bytes]) -> None:
             continue
 
 
+def _own_cpu() -> float:
+    """CPU seconds (user + system) of this process, all threads (the DDS threads included)."""
+    import resource
+
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
+
+
+def _proc_cpu(pid: int) -> float:
+    """CPU seconds (user + system) of another process, from /proc/<pid>/stat (Linux)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def deliveries_per_sim_second(overrides: list[str]) -> dict[str, float]:
+    """Messages taken by a subscriber per simulated second in SIL, from the scenario's rates.
+
+    Per integration step one ``/clock`` (taken by controller and usbl_driver); per AHRS sample one
+    ``ahrs/imu`` and one ``controller/wrench``; per DVL sample both velocities; per ping one
+    ``usbl/arrivals`` (driver) and one ``usbl/tdoa`` (controller). Topics nobody subscribes to in
+    SIL (``usbl/direction``, ``sim/ground_truth``) are left out, so this is a lower bound.
+    """
+    from auv_homing_ros.core.run import settings_of
+    from auv_homing_ros.core.scenario import load_scenario
+
+    cfg = settings_of(load_scenario("paper_section6", overrides))
+    step_hz = 1.0 / cfg.dt
+    counts = {
+        "/clock": 2 * step_hz,
+        "ahrs/imu + controller/wrench": 2 * step_hz / cfg.ahrs_every,
+        "dvl/velocity + dvl/water_velocity": 2 * step_hz / cfg.dvl_every,
+        "usbl/arrivals + usbl/tdoa": 2 * step_hz / cfg.ping_every,
+    }
+    counts["total"] = sum(counts.values())
+    return counts
+
+
 def bench_round_trip(samples: int, echo_kind: str, measurer_kind: str) -> dict[str, float]:
     """Bare rclpy: publish → echo process → back."""
     from rclpy.qos import QoSProfile, qos_profile_sensor_data
@@ -149,10 +188,15 @@ def bench_round_trip(samples: int, echo_kind: str, measurer_kind: str) -> dict[s
             if m.spin_until(lambda: bool(m.received), 0.1):
                 break
         lat = []
+        cpu0, echo0 = _own_cpu(), _proc_cpu(echo.pid)
         for i in range(samples):
             msg = Float64MultiArray(data=[float(i)] * 10)
             lat.append(m.time_one(lambda msg=msg: pub.publish(msg), lambda r, i=i: r.data[0] == float(i)))
-        return _stats([x for x in lat if x == x])
+        cpu1, echo1 = _own_cpu(), _proc_cpu(echo.pid)
+        out = _stats([x for x in lat if x == x])
+        # Each round trip is two deliveries (publish in one process, take in the other).
+        out["cpu_us_per_delivery"] = 1e6 * ((cpu1 - cpu0) + (echo1 - echo0)) / (2 * samples)
+        return out
     finally:
         m.close()
         _stop(echo)
@@ -226,9 +270,17 @@ def bench_sil(quick: bool, overrides: list[str]) -> dict[str, Any]:
     cmd = [sys.executable, "-m", "auv_homing_ros.cli", "sil", "paper_section6", "--json"]
     for o in (["scenario.duration=100.0"] if quick else []) + overrides:
         cmd += ["--set", o]
+    import resource
+
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     out = subprocess.run(cmd, capture_output=True, text=True, check=True, timeout=3600)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
     s = json.loads(out.stdout.strip().splitlines()[-1])
-    return {k: s[k] for k in ("arrived", "t_end_s", "wall_time_s", "realtime_factor", "total_wall_time_s")}
+    res = {k: s[k] for k in ("arrived", "t_end_s", "wall_time_s", "realtime_factor", "total_wall_time_s")}
+    # The runner and the three nodes it waited for, start-up included.
+    res["cpu_s"] = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
+    res["deliveries_per_sim_s"] = deliveries_per_sim_second(overrides)
+    return res
 
 
 def main() -> int:
@@ -258,8 +310,13 @@ def main() -> int:
         results["ahrs_to_wrench_events"] = bench_ahrs_to_wrench(args.samples, "events")
     finally:
         rclpy.try_shutdown()
-    results["sil_paper"] = bench_sil(args.quick, [])
-    results["sil_realistic_rates"] = bench_sil(args.quick, ["usbl.ping_period=1.0", "sensors.dvl_rate=10.0"])
+    realistic = ["usbl.ping_period=1.0", "sensors.dvl_rate=10.0"]
+    for key, overrides in (("sil_paper", []), ("sil_realistic_rates", realistic)):
+        full = bench_sil(args.quick, overrides)
+        # A 20 s run beside it: the difference is the CPU of simulating, without the start-up.
+        short = bench_sil(False, [*overrides, "scenario.duration=20.0"])
+        full["cpu_per_sim_s"] = (full["cpu_s"] - short["cpu_s"]) / (full["t_end_s"] - short["t_end_s"])
+        results[key] = full
     if args.json:
         print(json.dumps(results))
         return 0
@@ -274,12 +331,30 @@ def main() -> int:
     for label, key in rows:
         r = results[key]
         print(f"{label:56s} {r['median_ms']:10.3f} {r['p99_ms']:8.3f} {r['max_ms']:8.3f}")
+    floor_us = results["round_trip_events"]["cpu_us_per_delivery"]
+    cpus = results["cpus"] or 1
+    print(
+        f"\nCPU per message delivery (publish + take across two processes, EventsExecutor), measured "
+        f"above: {floor_us:.0f} us"
+    )
     for label, key in (("paper scenario", "sil_paper"), ("realistic rates", "sil_realistic_rates")):
         s = results[key]
+        n = s["deliveries_per_sim_s"]["total"]
+        bound = cpus / (n * floor_us * 1e-6)
+        s["messaging_bound_rtf"] = bound
         print(
             f"SIL {label:16s}: {s['t_end_s']:.1f} s simulated in {s['wall_time_s']:.1f} s wall -> "
             f"{s['realtime_factor']:.1f}x real time (whole command {s['total_wall_time_s']:.1f} s; "
-            f"arrived {s['arrived']})"
+            f"arrived {s['arrived']}); {s['cpu_s']:.1f} CPU-s in all (start-up included)"
+        )
+        print(
+            f"    {n:.0f} deliveries per simulated second x {floor_us:.0f} us on {cpus} CPUs: messaging "
+            f"alone caps the real-time factor at {bound:.1f}x (no computation, perfect overlap)"
+        )
+        c = s["cpu_per_sim_s"]
+        print(
+            f"    the three nodes used {c:.3f} CPU-s per simulated second (start-up removed): at most "
+            f"{cpus / c:.1f}x on {cpus} CPUs even if they overlapped perfectly"
         )
     return 0
 

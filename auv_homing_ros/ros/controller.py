@@ -67,8 +67,8 @@ from auv_homing_ros.ros.params import (
     ParamSpec,
     StatusReport,
     array_specs,
+    common_specs,
     declare_parameters,
-    frame_convention_spec,
     package_share_path,
     parameter_error,
     run_node,
@@ -291,19 +291,7 @@ PARAMETERS: tuple[ParamSpec, ...] = (
         "wait for usbl/geometry and refuse to start when it differs from this node's array [bool]",
         read_only=True,
     ),
-    frame_convention_spec(),
-    ParamSpec(
-        "body_frame_id",
-        "",
-        "frame_id of controller/wrench; empty: base_link_frd (ned_frd) or base_link (enu_flu)",
-        read_only=True,
-    ),
-    ParamSpec(
-        "diagnostics_period", 1.0, "period of /diagnostics reports [s]", min=0.1, max=60.0, read_only=True
-    ),
-    ParamSpec(
-        "warn_period", 5.0, "shortest interval between warnings about rejected input [s]", min=0.1, max=3600.0
-    ),
+    *common_specs("controller/wrench"),
     ParamSpec(
         "watchdog_period",
         0.05,

@@ -71,6 +71,7 @@ __all__ = [
     "ParamSpec",
     "ParameterError",
     "StatusReport",
+    "common_specs",
     "declare_parameters",
     "frame_convention_spec",
     "make_executor",
@@ -226,6 +227,32 @@ def frame_convention_spec() -> ParamSpec:
         "world_ned/base_link_frd) or 'enu_flu' (REP-103 world ENU / body FLU, world_enu/base_link)",
         choices=tuple(c.value for c in conv.FrameConvention),
         read_only=True,
+    )
+
+
+def common_specs(body_frame_topic: str) -> tuple[ParamSpec, ...]:
+    """The parameters the controller and the driver share: frames, diagnostics and warning periods.
+
+    ``body_frame_topic`` names the topic whose ``frame_id`` the ``body_frame_id`` parameter sets.
+    """
+    return (
+        frame_convention_spec(),
+        ParamSpec(
+            "body_frame_id",
+            "",
+            f"frame_id of {body_frame_topic}; empty: base_link_frd (ned_frd) or base_link (enu_flu)",
+            read_only=True,
+        ),
+        ParamSpec(
+            "diagnostics_period", 1.0, "period of /diagnostics reports [s]", min=0.1, max=60.0, read_only=True
+        ),
+        ParamSpec(
+            "warn_period",
+            5.0,
+            "shortest interval between warnings about rejected input [s]",
+            min=0.1,
+            max=3600.0,
+        ),
     )
 
 

@@ -49,8 +49,8 @@ from auv_homing_ros.ros.params import (
     ParamSpec,
     StatusReport,
     array_specs,
+    common_specs,
     declare_parameters,
-    frame_convention_spec,
     make_executor,
     package_share_path,
     parameter_error,
@@ -102,19 +102,7 @@ PARAMETERS: tuple[ParamSpec, ...] = (
         min=0.0,
         max=1e-3,
     ),
-    frame_convention_spec(),
-    ParamSpec(
-        "body_frame_id",
-        "",
-        "frame_id of usbl/direction; empty: base_link_frd (ned_frd) or base_link (enu_flu)",
-        read_only=True,
-    ),
-    ParamSpec(
-        "diagnostics_period", 1.0, "period of /diagnostics reports [s]", min=0.1, max=60.0, read_only=True
-    ),
-    ParamSpec(
-        "warn_period", 5.0, "shortest interval between warnings about rejected input [s]", min=0.1, max=3600.0
-    ),
+    *common_specs("usbl/direction"),
 )
 
 
