@@ -1,4 +1,4 @@
-"""``auv-homing sil SCENARIO [--set KEY=VALUE ...] [--record FILE.mcap] [--json] [--rate X]``.
+"""``auv-homing sil SCENARIO [--set KEY=VALUE ...] [--param NODE.NAME=VALUE ...] [--record F.mcap] ...``.
 
 Software in the loop: the scenario runs through the three nodes as separate processes, as a launch
 file would start them (ros2 launch is not on PyPI): ``simulator`` (the plant and sensors),
@@ -9,11 +9,13 @@ machine and nothing else on it is heard.
 
 The runner writes, into a temporary folder, the scenario after ``--set`` overrides, the array
 (receivers, offset) for the driver and the controller — one file, so their geometry fingerprints
-agree — and one parameter file per node; waits until the simulator ends the run (arrival or the
-scenario's time limit); then stops every process it started (SIGINT, then SIGTERM, then SIGKILL),
-also on Ctrl-C or SIGTERM of the runner itself or when a node dies. It prints the summary of
-``auv-homing simulate`` plus ``wall_time_s`` (wall time of the simulation loop), ``realtime_factor``
-(simulated seconds per wall second over that loop) and ``total_wall_time_s`` (the whole command).
+agree — and one parameter file per node (``--param NODE.NAME=VALUE``, a YAML value, sets or
+overrides one ROS parameter of one node, e.g. ``--param controller.current_hold_timeout=5.0``);
+waits until the simulator ends the run (arrival or the scenario's time limit); then stops every
+process it started (SIGINT, then SIGTERM, then SIGKILL), also on Ctrl-C or SIGTERM of the runner
+itself or when a node dies. It prints the summary of ``auv-homing simulate`` plus ``wall_time_s``
+(wall time of the simulation loop), ``realtime_factor`` (simulated seconds per wall second over
+that loop) and ``total_wall_time_s`` (the whole command).
 """
 
 from __future__ import annotations
@@ -178,13 +180,40 @@ class SilRun:
         return codes
 
 
-def _write_params(path: Path, node: str, params: Mapping[str, Any]) -> Path:
-    path.write_text(yaml.safe_dump({node: {"ros__parameters": dict(params)}}, sort_keys=False))
+def _write_params(
+    path: Path, node: str, params: Mapping[str, Any], extra: Mapping[str, Mapping[str, Any]] | None = None
+) -> Path:
+    values = {**params, **(extra or {}).get(node, {})}
+    path.write_text(yaml.safe_dump({node: {"ros__parameters": values}}, sort_keys=False))
     return path
+
+
+def parse_node_params(items: list[str], nodes: set[str]) -> dict[str, dict[str, Any]]:
+    """``--param NODE.NAME=VALUE`` items → ``{node: {name: value}}`` (YAML values; raises ConfigError)."""
+    out: dict[str, dict[str, Any]] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        node, dot, name = key.strip().partition(".")
+        if not sep or not dot or not name:
+            raise ConfigError(
+                f"--param {item!r}: expected NODE.NAME=VALUE, e.g. controller.current_hold_timeout=5.0"
+            )
+        if node not in nodes:
+            raise ConfigError(
+                f"--param {item!r}: no node {node!r} in this run (nodes: {', '.join(sorted(nodes))})"
+            )
+        try:
+            value = yaml.safe_load(text)
+        except yaml.YAMLError:
+            raise ConfigError(f"--param {item!r}: value {text!r} is not valid YAML") from None
+        out.setdefault(node, {})[name] = value
+    return out
 
 
 def write_run_files(scn: Scenario, workdir: Path, args: argparse.Namespace) -> dict[str, Path]:
     """The scenario, array and per-node parameter files of one run; returns the parameter files."""
+    nodes = {"simulator", "usbl_driver", "controller", *(("recorder",) if args.record else ())}
+    extra = parse_node_params(list(getattr(args, "params", None) or []), nodes)
     scenario_file = workdir / "scenario.yaml"
     scenario_file.write_text(yaml.safe_dump(scn.raw, sort_keys=False))
     array_file = workdir / "array.yaml"
@@ -208,6 +237,7 @@ def write_run_files(scn: Scenario, workdir: Path, args: argparse.Namespace) -> d
             workdir / "usbl_driver.yaml",
             "usbl_driver",
             {**common, "array": str(array_file), "sound_speed": float(scn.array.sound_speed)},
+            extra,
         ),
         "controller": _write_params(
             workdir / "controller.yaml",
@@ -225,6 +255,7 @@ def write_run_files(scn: Scenario, workdir: Path, args: argparse.Namespace) -> d
                 "saturate": bool(scn.opt("controller.saturate", False)),
                 "between_pings": str(scn.opt("usbl.between_pings", "hold")),
             },
+            extra,
         ),
         "simulator": _write_params(
             workdir / "simulator.yaml",
@@ -239,6 +270,7 @@ def write_run_files(scn: Scenario, workdir: Path, args: argparse.Namespace) -> d
                 "exit_on_end": True,
                 "start_delay": max(float(getattr(args, "start_delay", 0.0)), 2.0 if args.record else 0.0),
             },
+            extra,
         ),
     }
     if args.record:
@@ -246,6 +278,7 @@ def write_run_files(scn: Scenario, workdir: Path, args: argparse.Namespace) -> d
             workdir / "recorder.yaml",
             "recorder",
             {"use_sim_time": True, "output": str(Path(args.record).resolve())},
+            extra,
         )
     return files
 
@@ -363,6 +396,15 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "sil", help="run a scenario through the ROS nodes (software in the loop)", description=__doc__
     )
     add_scenario_arguments(p)
+    p.add_argument(
+        "--param",
+        dest="params",
+        action="append",
+        default=[],
+        metavar="NODE.NAME=VALUE",
+        help="set a ROS parameter of one node (YAML value; doubles need a decimal point), e.g. "
+        "--param controller.current_hold_timeout=5.0",
+    )
     p.add_argument("--record", metavar="FILE.mcap", help="record every topic to this MCAP file")
     p.add_argument("--json", action="store_true", help="print one JSON object with the results")
     p.add_argument(
