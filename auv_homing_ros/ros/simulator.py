@@ -254,12 +254,21 @@ class SimulatorNode(Node):
         self.create_subscription(WrenchStamped, "controller/wrench", self._on_wrench, SENSOR_QOS)
         self.create_subscription(String, "controller/state", self._on_state, STATE_QOS)
         self._diagnostics = DiagnosticsReporter(self, self._report, p["diagnostics_period"])
+        self._warm_up()
         self.get_logger().info(
             f"scenario {scn.source}: dt {self.cfg.dt:g} s, AHRS every {self.cfg.ahrs_every}, DVL every "
             f"{self.cfg.dvl_every}, ping every {self.cfg.ping_every} steps, "
             f"limit {scn.get('scenario.duration'):g} s; "
             f"rate {p['rate']:g}x, lockstep {p['lockstep']}, frames {self.frames.convention.value}"
         )
+
+    def _warm_up(self) -> None:
+        """Call the numba kernels of the loop once, so that a cold cache compiles them before t = 0.
+
+        (Else the first step stalls the loop for seconds, and the controller declares a stall.)
+        """
+        rk4_step(self.x, np.zeros(3), self.cfg.dt, self.truth.v_c_I, self.vehicle)
+        array_centre(self.x, self.truth.offset)
 
     # ---------------------------------------------------------------------------------------------
     # Subscriptions
