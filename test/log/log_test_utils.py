@@ -68,9 +68,9 @@ def default_qos_yaml(transient_local: bool = False) -> str:
 
 def write_package_log(
     path: Path, per_topic: int = 5, t0_ns: int = 1_700_000_000_000_000_000
-) -> dict[str, list]:
+) -> dict[str, list[Any]]:
     """A log with ``per_topic`` messages on every package topic; returns {topic: [(log_ns, msg)]}."""
-    written: dict[str, list] = {}
+    written: dict[str, list[Any]] = {}
     with McapLogWriter(path) as writer:
         for spec in PACKAGE_TOPICS:
             topic = resolve_topic(spec.name)
@@ -187,7 +187,7 @@ def recorder_args(output: Path, *extra: str) -> list[str]:
 
 def write_sil_like_log(
     path: Path, seconds: float = 3.0, t0_ns: int = 1_700_000_000_000_000_000
-) -> list[dict]:
+) -> list[dict[str, Any]]:
     """A SIL-like log made with the core: simulated vehicle, TDOA at 10 Hz, DVL at 10 Hz, AHRS at
     100 Hz, and on every AHRS sample the wrench the core controller computes from the latest inputs
     (as the controller node does). Returns, per wrench, the inputs it was computed from and its τ."""
@@ -204,7 +204,7 @@ def write_sil_like_log(
     frames = cv.Frames.create("ned_frd")
     x = initial_state(scn)
     dt = 0.01
-    wrenches: list[dict] = []
+    wrenches: list[dict[str, Any]] = []
     latest: dict[str, np.ndarray] = {}
     topics = {
         "/usbl/geometry": "std_msgs/msg/String",

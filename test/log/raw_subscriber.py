@@ -1,6 +1,8 @@
 """Test helper process: subscribes raw to topics, then prints what it received as one JSON line.
 
-Each entry is ``[topic, hex bytes, receive time ns]`` (the middleware's reception timestamp).
+Each entry is ``[topic, hex bytes, receive time ns, source time ns]``: the middleware's reception
+timestamp, and the DDS source timestamp the publisher's middleware set when it wrote the sample (so
+the sender's timing, free of this process's scheduling).
 Exits after ``--expect`` messages, or ``--idle`` seconds without one once the first arrived, or
 ``--timeout`` seconds in all.
 """
@@ -12,10 +14,13 @@ import importlib
 import json
 import sys
 import time
+from collections.abc import Callable
+from typing import Any
 
 import rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.utilities import try_shutdown
 
 
 def main() -> int:
@@ -29,9 +34,9 @@ def main() -> int:
     node = Node("test_raw_subscriber")
     received: list[list[object]] = []
 
-    def make_callback(topic: str):
-        def callback(data: bytes, info: dict) -> None:
-            received.append([topic, data.hex(), info["received_timestamp"]])
+    def make_callback(topic: str) -> Callable[..., None]:  # (data, info): rclpy passes the message info
+        def callback(data: bytes, info: dict[str, Any]) -> None:
+            received.append([topic, data.hex(), info["received_timestamp"], info["source_timestamp"]])
 
         return callback
 
@@ -54,7 +59,7 @@ def main() -> int:
     finally:
         print(json.dumps(received), flush=True)
         node.destroy_node()
-        rclpy.try_shutdown()
+        try_shutdown()
     return 0
 
 

@@ -7,6 +7,7 @@ import json
 import signal
 import time
 from pathlib import Path
+from typing import Any
 
 import pytest
 from log_test_utils import (
@@ -95,9 +96,19 @@ def test_sigkill_then_recover_loses_at_most_about_a_second(tmp_path: Path) -> No
     assert sum(kept.values()) > 0
 
 
-def _replay(tmp_path: Path, log: Path, rate: float, start: float, duration: float) -> tuple[list, list]:
+#: A logged message (topic, CDR hex, log time ns) and a received one (topic, CDR hex, reception
+#: time ns, DDS source time ns), as raw_subscriber.py prints it.
+Logged = tuple[str, str, int]
+Received = list[Any]
+
+
+def _replay(
+    tmp_path: Path, log: Path, rate: float, start: float, duration: float
+) -> tuple[list[Logged], list[Received]]:
     with LogReader(log) as reader:
-        t0 = reader.summary.statistics.message_start_time
+        stats = reader.summary.statistics
+        assert stats is not None
+        t0 = stats.message_start_time
         window = (t0 + round(start * 1e9), t0 + round((start + duration) * 1e9))
         expected = [
             (m.topic, m.data.hex(), m.log_time_ns)
@@ -145,29 +156,51 @@ def _replay(tmp_path: Path, log: Path, rate: float, start: float, duration: floa
     return expected, received
 
 
+def _as_published(expected: list[Logged], received: list[Received]) -> list[Received]:
+    """Check bytes and order of a replay; return the received entries in the player's publish order.
+
+    On each topic the messages arrive in the order sent (reliable DDS), but across two topics the
+    subscriber's executor may take them out of order when it is late; the DDS source timestamp (set
+    when the player wrote each sample) gives the order, and the timing, of the player itself.
+    """
+
+    def by_topic(entries: list[Logged] | list[Received]) -> dict[str, list[str]]:
+        out: dict[str, list[str]] = {}
+        for entry in entries:
+            out.setdefault(entry[0], []).append(entry[1])
+        return out
+
+    assert by_topic(received) == by_topic(expected)
+    published = sorted(received, key=lambda entry: entry[3])
+    assert [(t, d) for t, d, *_ in published] == [(t, d) for t, d, _ in expected]
+    return published
+
+
 def test_replay_same_bytes_same_order_recorded_timing(tmp_path: Path) -> None:
     log = tmp_path / "timeline.mcap"
     write_timeline_log(log, seconds=12.0)
     expected, received = _replay(tmp_path, log, rate=1.0, start=1.0, duration=10.0)
     assert len(expected) > 60
-    assert [(t, d) for t, d, _ in received] == [(t, d) for t, d, _ in expected]
+    published = _as_published(expected, received)
+    # The player's pacing: source timestamps against log times (reception times would add the
+    # subscriber's scheduling jitter, which is not the player's).
     gaps_log = [b[2] - a[2] for a, b in itertools.pairwise(expected)]
-    gaps_rx = [b[2] - a[2] for a, b in itertools.pairwise(received)]
-    errors = [abs(rx - lg) / lg for rx, lg in zip(gaps_rx, gaps_log, strict=True)]
+    gaps_tx = [b[3] - a[3] for a, b in itertools.pairwise(published)]
+    errors = [abs(tx - lg) / lg for tx, lg in zip(gaps_tx, gaps_log, strict=True)]
     assert max(errors) <= 0.10, sorted(errors)[-5:]
     span_log = expected[-1][2] - expected[0][2]
-    span_rx = received[-1][2] - received[0][2]
-    assert span_rx == pytest.approx(span_log, rel=0.01)
+    span_tx = published[-1][3] - published[0][3]
+    assert span_tx == pytest.approx(span_log, rel=0.01)
 
 
 def test_replay_at_rate_5_takes_a_fifth_of_the_time(tmp_path: Path) -> None:
     log = tmp_path / "timeline.mcap"
     write_timeline_log(log, seconds=12.0)
     expected, received = _replay(tmp_path, log, rate=5.0, start=1.0, duration=10.0)
-    assert [(t, d) for t, d, _ in received] == [(t, d) for t, d, _ in expected]
+    published = _as_published(expected, received)
     span_log = expected[-1][2] - expected[0][2]
-    span_rx = received[-1][2] - received[0][2]
-    assert span_rx == pytest.approx(span_log / 5.0, rel=0.1)
+    span_tx = published[-1][3] - published[0][3]
+    assert span_tx == pytest.approx(span_log / 5.0, rel=0.1)
 
 
 def test_player_console_script_reports_a_bad_log(tmp_path: Path) -> None:
