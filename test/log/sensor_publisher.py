@@ -31,11 +31,15 @@ def main() -> int:
 
     rclpy.init()
     node = Node("test_sensor_publisher")
+    # Reliable keep-last: a sample still unacknowledged when the writer's history is full is dropped
+    # for good, so a depth of 10 at 100 Hz loses data whenever the recorder stalls for 0.1 s (seen on a
+    # loaded 2-core machine). The recorder is under test here, not the publisher: keep 1000.
+    depth = 1000
     pubs = {
-        "/ahrs/imu": node.create_publisher(Imu, "ahrs/imu", 10),
-        "/dvl/velocity": node.create_publisher(TwistWithCovarianceStamped, "dvl/velocity", 10),
-        "/dvl/water_velocity": node.create_publisher(TwistWithCovarianceStamped, "dvl/water_velocity", 10),
-        "/usbl/tdoa": node.create_publisher(Float64MultiArray, "usbl/tdoa", 10),
+        "/ahrs/imu": node.create_publisher(Imu, "ahrs/imu", depth),
+        "/dvl/velocity": node.create_publisher(TwistWithCovarianceStamped, "dvl/velocity", depth),
+        "/dvl/water_velocity": node.create_publisher(TwistWithCovarianceStamped, "dvl/water_velocity", depth),
+        "/usbl/tdoa": node.create_publisher(Float64MultiArray, "usbl/tdoa", depth),
         "/usbl/geometry": node.create_publisher(
             String, "usbl/geometry", QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
         ),
@@ -56,6 +60,9 @@ def main() -> int:
             print("no subscriber matched", file=sys.stderr)
             return 3
         time.sleep(0.01)
+    # The writer has matched the reader; give the reader time to match the writer too (discovery is
+    # asymmetric; a volatile reader that matches late misses what was sent before).
+    time.sleep(0.5)
     print("MATCHED", file=sys.stderr, flush=True)
 
     counter = {"tdoa": 0}
