@@ -188,10 +188,14 @@ class UsblDriver(Node):
             source = f"topic {self.resolve_topic_name('usbl/arrivals')}"
         self._source = source
         self._diagnostics = DiagnosticsReporter(self, self._report, p["diagnostics_period"])
-        self.get_logger().info(
+        self._started = (
             f"array {p['array']!r}: {array.n_receivers} hydrophones, {array.n_pairs} pairs, "
             f"Vp {array.sound_speed:g} m/s, fingerprint {array.fingerprint()}; pings from {source}"
         )
+
+    def announce(self) -> None:
+        """Log that the node is up (once its executor exists: a signal after this line finds it built)."""
+        self.get_logger().info(self._started)
 
     # ---------------------------------------------------------------------------------------------
     def _on_parameters(self, changed: Mapping[str, Any]) -> None:
@@ -297,8 +301,14 @@ def main(args: Sequence[str] | None = None) -> int:
 
 
 def _executor_for(node: UsblDriver) -> Executor:
-    """SingleThreadedExecutor for ``input: udp``, else the package's executor."""
-    return rclpy.executors.SingleThreadedExecutor() if node.params["input"] == "udp" else make_executor()
+    """SingleThreadedExecutor for ``input: udp``, else the package's executor; then the node says it is up.
+
+    (A signal that interrupts an executor's constructor leaves a half-built object whose ``__del__``
+    prints a traceback, so the "up" line, which tests and launchers wait for, comes after it.)
+    """
+    executor = rclpy.executors.SingleThreadedExecutor() if node.params["input"] == "udp" else make_executor()
+    node.announce()
+    return executor
 
 
 if __name__ == "__main__":

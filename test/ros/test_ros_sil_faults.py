@@ -167,9 +167,13 @@ class RecordedRun:
     """usbl/arrivals messages logged after t = 0 (pings of the run, not of the start handshake)."""
 
     def state_changes(self, t0: float, t1: float) -> list[tuple[float, str]]:
-        """(time, new word) of each change of controller/state with t0 < time < t1."""
+        """(time, new word) of each change of controller/state with t0 < time < t1.
+
+        The first recorded state is where the record starts, not a change: on a loaded machine the
+        recorder may match the (transient-local) topic late and get the state in force then.
+        """
         out: list[tuple[float, str]] = []
-        last = ""
+        last = self.states[0][1] if self.states else ""
         for t, word in self.states:
             if word != last and t0 < t < t1:
                 out.append((t, word))
