@@ -51,8 +51,9 @@ def run_supervised(
 
     Keys: ``arrived`` (arrival declared), ``t_arrival_s``, ``cpa_m`` (closest approach of the array
     centre [m]) and ``t_cpa_s``, ``range_at_arrival_m``, ``states`` (seconds spent in each homing
-    state), ``rejected_pings``, ``outlier_pairs``. Uses the scenario's ping period, timing noise,
-    time step and duration; ``seed`` drives the faults and the noise.
+    state), ``transitions`` (state changes, e.g. ``{"homing->safe": 1}``), ``rejected_pings``,
+    ``outlier_pairs``, ``reason`` (the supervisor's last reason). Uses the scenario's ping period,
+    timing noise, time step and duration; ``seed`` drives the faults and the noise.
     """
     truth = truth_of(scn)
     array = scn.array
@@ -104,6 +105,7 @@ def run_supervised(
         "t_cpa_s": t_cpa,
         "range_at_arrival_m": r_arr,
         "states": time_in,
+        "transitions": dict(sup.transitions),
         "rejected_pings": sup.checker.rejected_total,
         "outlier_pairs": sup.checker.outlier_pairs,
         "reason": sup.reason,
