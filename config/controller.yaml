@@ -25,7 +25,8 @@ controller:
     require_geometry: true
     # Input supervision (core/supervisor.py; all read-only). Timeouts are measured on the steady
     # clock, or on sim time under use_sim_time. Stale AHRS or TDOA -> state safe, wrench = 0.
-    tdoa_timeout: 3.0                    # no accepted ping for this long -> safe [s]
+    tdoa_timeout: 3.0                    # no accepted ping for this long -> safe [s]; 3 pings at 1 Hz;
+                                         # with ~10 % lost pings use 5.0 (benchmarks/bench_robustness.py)
     ahrs_timeout: 0.2                    # no accepted AHRS sample for this long -> safe [s]
     dvl_ground_timeout: 1.0              # velocity over ground stale = bottom lock lost -> degraded [s]
     dvl_water_timeout: 1.0               # velocity through water stale = water track lost [s]

@@ -127,7 +127,12 @@ class SupervisorParams:
     """Timeouts [s], filter, validation and arrival parameters (from the node's ROS parameters)."""
 
     tdoa_timeout: float = 3.0
-    """No accepted ping for this long → ``safe`` [s]."""
+    """No accepted ping for this long → ``safe`` [s].
+
+    Three ping periods at 1 Hz. Choose it from the expected ping losses: ``n`` lost pings in a row
+    happen with probability ``p_lost**n`` per ping, and each false "USBL lost" is seconds of τ = 0
+    that the slow surge loop (k2) takes tens of seconds to recover from. At 10 % losses use 5 ping
+    periods (1e-5 per ping; ``benchmarks/bench_robustness.py``)."""
     ahrs_timeout: float = 0.2
     """No accepted AHRS sample for this long → ``safe`` [s]."""
     dvl_ground_timeout: float = 1.0
