@@ -23,13 +23,13 @@ Settings (applied before ``--set``/``--supervisor``, which override them; both a
   ``--set 'controller.K1=[0,1e-4,1e-4]'``.
 - Supervisor: ``tdoa_timeout = 5 s`` (five ping periods) instead of the default 3 s. A TDOA stream
   older than the timeout gives the safe output τ = 0; with 10 % independent ping losses, three
-  lost pings in a row happen with probability 1e-3 per ping, so in roughly a third of the
-  400-ping runs. One second of τ = 0 slows the surge by about 0.4 m/s, k2 = 0.025 takes 40 s to
-  restore it, and while z2 ≠ 0 the law's d_d = (v_R + v_c)/‖v_R + v_c‖ (which assumes
-  e1ᵀ v_r = V_d) is up to 5° off the actual ground-velocity direction: with the 3 s timeout (and
-  K1 = 0.02) 5 of seeds 0–199 missed by 2.1–2.8 m, each after such a safe second 20–75 s before
-  the closest approach. Five lost pings in a row: 1e-5 per ping. ``--supervisor tdoa_timeout=3``
-  restores the default.
+  lost pings in a row happen with probability 1e-3 per ping (seeds 0–199: a safe episode in 81
+  runs with the 3 s timeout, in 1 with 5 s). One second of τ = 0 slows the surge by about
+  0.4 m/s, k2 = 0.025 takes 40 s to restore it, and while z2 ≠ 0 the law's
+  d_d = (v_R + v_c)/‖v_R + v_c‖ (which assumes e1ᵀ v_r = V_d) is up to 5° off the actual
+  ground-velocity direction: with the 3 s timeout (and K1 = 0.02) 5 of seeds 0–199 missed by
+  2.1–2.8 m, each after such a safe second 20–75 s before the closest approach. Five lost pings
+  in a row: 1e-5 per ping. ``--supervisor tdoa_timeout=3`` restores the default.
 """
 
 from __future__ import annotations
