@@ -23,9 +23,8 @@ from ros_processes import REPO, ProcessLauncher, RosProbe, ros_env
 SOURCE_ITEMS = ("package.xml", "setup.py", "setup.cfg", "resource", "auv_homing_ros", "config", "msg_docs")
 
 
-@pytest.fixture
-def launcher() -> Iterator[ProcessLauncher]:
-    """Start node processes; all of them are stopped when the test ends."""
+def _launcher() -> Iterator[ProcessLauncher]:
+    """A launcher that stops every process it started, then checks that none is left."""
     launch = ProcessLauncher()
     try:
         yield launch
@@ -33,6 +32,18 @@ def launcher() -> Iterator[ProcessLauncher]:
         launch.stop_all()
         left = [p.pid for p in launch.processes if p.alive()]
         assert not left, f"processes still running after stop: {left}"
+
+
+@pytest.fixture
+def launcher() -> Iterator[ProcessLauncher]:
+    """Start node processes; all of them are stopped when the test ends."""
+    yield from _launcher()
+
+
+@pytest.fixture(scope="module")
+def module_launcher() -> Iterator[ProcessLauncher]:
+    """Like ``launcher``, for runs shared by the tests of one module (stopped when the module ends)."""
+    yield from _launcher()
 
 
 @pytest.fixture(scope="session")

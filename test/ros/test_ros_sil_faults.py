@@ -14,7 +14,7 @@ import re
 import signal
 import subprocess
 import sys
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -221,18 +221,6 @@ def _recorded_sil(
     for p in params:
         args += ["--param", p]
     return _read_run(dict(_sil(launcher, name, *sets, args=args)), out)
-
-
-@pytest.fixture(scope="module")
-def module_launcher() -> Iterator[ProcessLauncher]:
-    """Like the ``launcher`` fixture, for runs shared by the tests of this module."""
-    launch = ProcessLauncher()
-    try:
-        yield launch
-    finally:
-        launch.stop_all()
-        left = [p.pid for p in launch.processes if p.alive()]
-        assert not left, f"processes still running after stop: {left}"
 
 
 @pytest.fixture(scope="module")
