@@ -92,14 +92,19 @@ def _controller(launcher: ProcessLauncher, **params: object) -> NodeProcess:
     return proc
 
 
+def _is_homing(wrench: Collector[WrenchStamped], state: Collector[String]) -> bool:
+    """The last state is ``homing`` and the last wrench is not zero."""
+    return (
+        bool(state.messages)
+        and state.messages[-1].data == "homing"
+        and bool(wrench.messages)
+        and bool(np.any(_tau(wrench.messages[-1]) != 0.0))
+    )
+
+
 def _homing(feed: _Feed, wrench: Collector[WrenchStamped], state: Collector[String]) -> None:
     assert feed.run(
-        lambda: (
-            bool(state.messages)
-            and state.messages[-1].data == "homing"
-            and bool(wrench.messages)
-            and bool(np.any(_tau(wrench.messages[-1]) != 0.0))
-        ),
+        lambda: _is_homing(wrench, state),
         timeout=30.0,
     ), "the controller did not start homing"
 
@@ -226,12 +231,7 @@ def test_sigkill_of_the_sensor_source_zeroes_the_output(
     )
     source.wait_for_line("publishing", timeout=60.0)
     assert probe.spin_until(
-        lambda: (
-            bool(state.messages)
-            and state.messages[-1].data == "homing"
-            and bool(wrench.messages)
-            and bool(np.any(_tau(wrench.messages[-1]) != 0.0))
-        ),
+        lambda: _is_homing(wrench, state),
         timeout=30.0,
     ), "the controller did not home on the sensor source"
     source.proc.send_signal(signal.SIGKILL)
