@@ -13,13 +13,27 @@ held-out set of runs).
 Settings (applied before ``--set``/``--supervisor``, which override them; both are printed):
 
 - Gains: the paper's eqs. (11)/(13) with V_d = 2 m/s, k2 = 0.025, K3 = diag(40, 40) (Section VI)
-  and **K1 = diag(0, 0.02, 0.02) instead of the paper's 1e-4**. With K3 fast, eq. (13) makes
+  and **K1 = diag(0, 0.04, 0.04) instead of the paper's 1e-4**. With K3 fast, eq. (13) makes
   ż3 = −K3 z3 − (V_d/‖v_R + v_c‖) B_ωᵀ S(e1) ω_c, so the pitch/yaw rates settle at
   ω ≈ −(K1 + V_d/(‖v_R + v_c‖ K3)) S(e1) ω_c: with the paper's K1 the steering gain is the cross
   term's, about 0.025 (V_d/‖v_R + v_c‖ ≈ 1, K3 = 40). From a random start heading that is too slow:
   the line of sight turns as fast as the law turns the vehicle, the direction error stalls at
-  several degrees and the vehicle passes the pinger metres away (seeds 0–199: 185/200 successes,
-  misses of 2.4–15.7 m, none with a safe episode). K1 = 0.02 about doubles the gain. Paper's gains:
+  several degrees and the vehicle passes the pinger metres away. Seeds 0–199, ``tdoa_timeout`` 5 s:
+
+  ======================  ===========  ==========================
+  K1 = diag(0, k, k), k   successes    closest approach max [m]
+  ======================  ===========  ==========================
+  1e-4 (paper)            185/200      15.67 (no safe episode)
+  0.01                    197/200      3.20
+  0.02                    200/200      0.93
+  0.04                    200/200      0.29 (also with ``controller.saturate=true``)
+  0.08                    200/200      0.16
+  ======================  ===========  ==========================
+
+  A larger K1 asks for larger torques after a large heading error (first turn of three sampled
+  runs: up to 3.7, 5.7 and 9.5 kN·m at 0.02, 0.04 and 0.08, against the vehicle's 3 kN·m
+  limits); 0.04 keeps a margin both ways and succeeds in every run with saturated commands too.
+  Paper's gains:
   ``--set 'controller.K1=[0,1e-4,1e-4]'``.
 - Supervisor: ``tdoa_timeout = 5 s`` (five ping periods) instead of the default 3 s. A TDOA stream
   older than the timeout gives the safe output τ = 0; with 10 % independent ping losses, three
@@ -47,7 +61,7 @@ if TYPE_CHECKING:
     from auv_homing_ros.core.supervisor import SupervisorParams
 
 #: Scenario overrides of every run, before the user's ``--set`` (see the module docstring).
-BENCH_SET: tuple[str, ...] = ("controller.K1=[0,0.02,0.02]",)
+BENCH_SET: tuple[str, ...] = ("controller.K1=[0,0.04,0.04]",)
 #: Supervisor settings of every run (SupervisorParams keys), before the user's ``--supervisor``.
 BENCH_SUPERVISOR: tuple[str, ...] = ("tdoa_timeout=5.0",)
 
