@@ -41,9 +41,11 @@ Settings (applied before ``--set``/``--supervisor``, which override them; both a
   runs with the 3 s timeout, in 1 with 5 s). One second of τ = 0 slows the surge by about
   0.4 m/s, k2 = 0.025 takes 40 s to restore it, and while z2 ≠ 0 the law's
   d_d = (v_R + v_c)/‖v_R + v_c‖ (which assumes e1ᵀ v_r = V_d) is up to 5° off the actual
-  ground-velocity direction: with the 3 s timeout (and K1 = 0.02) 5 of seeds 0–199 missed by
-  2.1–2.8 m, each after such a safe second 20–75 s before the closest approach. Five lost pings
-  in a row: 1e-5 per ping. ``--supervisor tdoa_timeout=3`` restores the default.
+  ground-velocity direction: with the 3 s timeout and K1 = 0.02, 5 of seeds 0–199 missed by
+  2.1–2.8 m, each after such a safe second 20–75 s before the closest approach; with K1 = 0.04,
+  199/200 succeed but the three largest closest approaches (2.18, 1.72, 1.30 m; p95 0.37 m) are
+  again runs with a safe second. Five lost pings in a row: 1e-5 per ping (with 5 s: max 0.29 m,
+  p95 0.10 m). ``--supervisor tdoa_timeout=3`` restores the default.
 """
 
 from __future__ import annotations

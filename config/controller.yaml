@@ -12,7 +12,9 @@ controller:
     vehicle: sirene_like
     # Law gains (paper Section VI); settable at runtime (validated, then applied at once).
     desired_speed: 2.0                   # V_d [m/s], surge speed through the water, 0.01 .. 20.0
-    K1: [0.0, 1.0e-4, 1.0e-4]            # diag(K1) [1/s]; k11 unused, k12 and k13 > 0
+    K1: [0.0, 1.0e-4, 1.0e-4]            # diag(K1) [1/s]; k11 unused, k12 and k13 > 0; from a
+                                         # random heading [0.0, 0.04, 0.04] homes more surely
+                                         # (benchmarks/bench_robustness.py)
     k2: 0.025                            # surge speed error gain [1/s], > 0
     K3: [40.0, 40.0]                     # diag(K3) [1/s], pitch and yaw rate error gains, > 0
     use_current: true                    # true: Section V (current v - v_r); false: Section IV
