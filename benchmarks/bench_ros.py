@@ -8,7 +8,8 @@
    DVL topics once), a real ``controller`` process (with a ``usbl_driver`` for the geometry)
    evaluates the law and publishes ``controller/wrench``, this process receives it. Measured from
    just before ``publish`` to the wrench callback, one sample in flight at a time.
-3. SIL real-time factor of the paper scenario (``auv-homing sil paper_section6``), and of the same
+3. SIL real-time factor of the paper scenario (``auv-homing sil paper_section6``), in lockstep and
+   with ``--pipeline`` (its arrival time beside the core simulation's), and of the same
    scenario with realistic sensor rates (pings every 1 s, DVL at 10 Hz), with the CPU the nodes
    used per simulated second (a 20 s run is subtracted to remove the start-up), and the cap that
    the cost of one message delivery (measured in 1) puts on the real-time factor.
@@ -27,7 +28,7 @@ import statistics
 import subprocess
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -265,9 +266,9 @@ def bench_ahrs_to_wrench(samples: int, measurer_kind: str) -> dict[str, float]:
             _stop(p)
 
 
-def bench_sil(quick: bool, overrides: list[str]) -> dict[str, Any]:
-    """``auv-homing sil paper_section6 --json`` (its own private domain)."""
-    cmd = [sys.executable, "-m", "auv_homing_ros.cli", "sil", "paper_section6", "--json"]
+def bench_sil(quick: bool, overrides: list[str], flags: Sequence[str] = ()) -> dict[str, Any]:
+    """``auv-homing sil paper_section6 --json [flags]`` (its own private domain)."""
+    cmd = [sys.executable, "-m", "auv_homing_ros.cli", "sil", "paper_section6", "--json", *flags]
     for o in (["scenario.duration=100.0"] if quick else []) + overrides:
         cmd += ["--set", o]
     import resource
@@ -276,11 +277,34 @@ def bench_sil(quick: bool, overrides: list[str]) -> dict[str, Any]:
     out = subprocess.run(cmd, capture_output=True, text=True, check=True, timeout=3600)
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     s = json.loads(out.stdout.strip().splitlines()[-1])
-    res = {k: s[k] for k in ("arrived", "t_end_s", "wall_time_s", "realtime_factor", "total_wall_time_s")}
+    keys = ("arrived", "t_end_s", "t_arrival_s", "wall_time_s", "realtime_factor", "total_wall_time_s")
+    res = {k: s[k] for k in keys}
     # The runner and the three nodes it waited for, start-up included.
     res["cpu_s"] = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
     res["deliveries_per_sim_s"] = deliveries_per_sim_second(overrides)
     return res
+
+
+#: The SIL runs: key -> (scenario overrides, extra ``auv-homing sil`` flags).
+SIL_RUNS: dict[str, tuple[list[str], list[str]]] = {
+    "sil_paper": ([], []),
+    "sil_paper_pipeline": ([], ["--pipeline"]),
+    "sil_realistic_rates": (["usbl.ping_period=1.0", "sensors.dvl_rate=10.0"], []),
+}
+SIL_LABELS = {
+    "sil_paper": "paper scenario",
+    "sil_paper_pipeline": "paper, --pipeline",
+    "sil_realistic_rates": "realistic rates",
+}
+
+
+def core_arrival_time() -> float:
+    """Arrival time [s] of the core simulation of the paper scenario (what SIL must match within 2 %)."""
+    from auv_homing_ros.core.run import simulate
+    from auv_homing_ros.core.scenario import load_scenario
+
+    t = simulate(load_scenario("paper_section6")).t_arrival
+    return float("nan") if t is None else float(t)
 
 
 def main() -> int:
@@ -310,13 +334,13 @@ def main() -> int:
         results["ahrs_to_wrench_events"] = bench_ahrs_to_wrench(args.samples, "events")
     finally:
         rclpy.try_shutdown()
-    realistic = ["usbl.ping_period=1.0", "sensors.dvl_rate=10.0"]
-    for key, overrides in (("sil_paper", []), ("sil_realistic_rates", realistic)):
-        full = bench_sil(args.quick, overrides)
+    for key, (overrides, flags) in SIL_RUNS.items():
+        full = bench_sil(args.quick, overrides, flags)
         # A 20 s run beside it: the difference is the CPU of simulating, without the start-up.
-        short = bench_sil(False, [*overrides, "scenario.duration=20.0"])
+        short = bench_sil(False, [*overrides, "scenario.duration=20.0"], flags)
         full["cpu_per_sim_s"] = (full["cpu_s"] - short["cpu_s"]) / (full["t_end_s"] - short["t_end_s"])
         results[key] = full
+    results["core_paper_arrival_s"] = core_arrival_time()
     if args.json:
         print(json.dumps(results))
         return 0
@@ -337,16 +361,22 @@ def main() -> int:
         f"\nCPU per message delivery (publish + take across two processes, EventsExecutor), measured "
         f"above: {floor_us:.0f} us"
     )
-    for label, key in (("paper scenario", "sil_paper"), ("realistic rates", "sil_realistic_rates")):
+    core_t = results["core_paper_arrival_s"]
+    for key, label in SIL_LABELS.items():
         s = results[key]
         n = s["deliveries_per_sim_s"]["total"]
         bound = cpus / (n * floor_us * 1e-6)
         s["messaging_bound_rtf"] = bound
         print(
-            f"SIL {label:16s}: {s['t_end_s']:.1f} s simulated in {s['wall_time_s']:.1f} s wall -> "
+            f"SIL {label:19s}: {s['t_end_s']:.1f} s simulated in {s['wall_time_s']:.1f} s wall -> "
             f"{s['realtime_factor']:.1f}x real time (whole command {s['total_wall_time_s']:.1f} s; "
             f"arrived {s['arrived']}); {s['cpu_s']:.1f} CPU-s in all (start-up included)"
         )
+        if key != "sil_realistic_rates" and s["t_arrival_s"] is not None and not args.quick:
+            print(
+                f"    arrival at t = {s['t_arrival_s']:.2f} s; core simulation {core_t:.2f} s "
+                f"({100 * (s['t_arrival_s'] - core_t) / core_t:+.3f} %)"
+            )
         print(
             f"    {n:.0f} deliveries per simulated second x {floor_us:.0f} us on {cpus} CPUs: messaging "
             f"alone caps the real-time factor at {bound:.1f}x (no computation, perfect overlap)"
@@ -356,6 +386,15 @@ def main() -> int:
             f"    the three nodes used {c:.3f} CPU-s per simulated second (start-up removed): at most "
             f"{cpus / c:.1f}x on {cpus} CPUs even if they overlapped perfectly"
         )
+    best = max(results["sil_paper"]["realtime_factor"], results["sil_paper_pipeline"]["realtime_factor"])
+    ev = results["ahrs_to_wrench_events"]
+    print("\nIssue 3 targets (this run):")
+    for figure, measured, target, met in (
+        ("SIL real-time factor, paper scenario (best mode)", f"{best:.1f}x", ">= 20x", best >= 20.0),
+        ("AHRS -> wrench latency, median", f"{ev['median_ms']:.3f} ms", "<= 0.5 ms", ev["median_ms"] <= 0.5),
+        ("AHRS -> wrench latency, p99", f"{ev['p99_ms']:.3f} ms", "<= 2 ms", ev["p99_ms"] <= 2.0),
+    ):
+        print(f"    {'met' if met else 'NOT MET':>8}  {figure}: {measured} (target {target})")
     return 0
 
 

@@ -12,10 +12,17 @@ simulator:
     # Wait for the wrench computed from each AHRS sample before integrating (the core simulation's
     # loop, deterministic); needs the controller's control_rate 0.0. Read-only.
     lockstep: true
+    # With lockstep: integrate each step with the previous AHRS sample's wrench while the controller
+    # computes the next one (one step of command delay; faster on several cores). Read-only.
+    pipeline: false
     lockstep_timeout: 1.0                # [s wall] then go on with the held command (counted late)
     fault_wait: 0.02                     # [s wall] scenario faults.stop_ahrs: wait per skipped sample
     start_timeout: 120.0                 # [s wall] wait for controller/state 'homing'. Read-only.
     start_delay: 0.0                     # [s wall] shortest t = 0 handshake (recording). Read-only.
+    start_wait_node: ""                  # hold t = 0 until this node (e.g. recorder) subscribes to each of
+    start_wait_topics:                   # these topics that has a publisher (the recorder's defaults). Read-only.
+      [usbl/arrivals, usbl/tdoa, usbl/direction, usbl/geometry, dvl/velocity, dvl/water_velocity, ahrs/imu,
+       controller/wrench, controller/state, sim/ground_truth, /clock, /diagnostics]
     clock_period: 0.0                    # [s sim] period of /clock; 0.0 = every integration step
     ground_truth_rate: 10.0              # [Hz sim] rate of sim/ground_truth
     summary_file: ""                     # JSON summary written at the end (empty: none). Read-only.

@@ -42,6 +42,7 @@ import yaml
 from auv_homing_ros.commands.simulate import add_scenario_arguments, print_summary
 from auv_homing_ros.core.scenario import Scenario, load_scenario
 from auv_homing_ros.errors import AuvHomingError, ConfigError
+from auv_homing_ros.log.topics import DEFAULT_RECORD_TOPICS
 
 PACKAGE = "auv_homing_ros"
 #: Console script → module, for a process started without an installed script.
@@ -265,10 +266,15 @@ def write_run_files(scn: Scenario, workdir: Path, args: argparse.Namespace) -> d
                 "scenario": str(scenario_file),
                 "rate": float(args.rate),
                 "lockstep": not args.no_lockstep,
+                "pipeline": bool(getattr(args, "pipeline", False)),
                 "publish_range": bool(getattr(args, "range", False)),
                 "summary_file": str(workdir / "summary.json"),
                 "exit_on_end": True,
-                "start_delay": max(float(getattr(args, "start_delay", 0.0)), 2.0 if args.record else 0.0),
+                # With --record: t = 0 holds until the recorder subscribes to every topic, then 0.5 s more
+                # for the other nodes' publishers to match its subscriptions.
+                "start_wait_node": "recorder" if args.record else "",
+                "start_wait_topics": list(extra.get("recorder", {}).get("topics") or DEFAULT_RECORD_TOPICS),
+                "start_delay": max(float(getattr(args, "start_delay", 0.0)), 0.5 if args.record else 0.0),
             },
             extra,
         ),
@@ -324,6 +330,8 @@ def run_sil(args: argparse.Namespace) -> dict[str, Any]:
     """Run the scenario in the loop and return the summary (raises :class:`SilError`)."""
     if args.record and importlib.util.find_spec("auv_homing_ros.ros.recorder") is None:
         raise ConfigError("--record: the recorder node is not part of this installation")
+    if args.no_lockstep and getattr(args, "pipeline", False):
+        raise ConfigError("--pipeline is a lockstep mode: it cannot be combined with --no-lockstep")
     if args.no_lockstep and args.rate <= 0.0:
         raise ConfigError(
             "--no-lockstep needs --rate > 0 (the simulator cannot pace a free-running loop at 0)"
@@ -413,7 +421,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         default=0.0,
         metavar="SECONDS",
         help="shortest t = 0 handshake [s wall], so that subscribers started with the run (a test's probe) "
-        "are discovered before it begins (2 s with --record)",
+        "are discovered before it begins (with --record the run also waits until the recorder has subscribed "
+        "to every topic, then 0.5 s)",
     )
     p.add_argument(
         "--range",
@@ -444,6 +453,12 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "--no-lockstep",
         action="store_true",
         help="let the simulator run free at --rate instead of waiting for each command",
+    )
+    p.add_argument(
+        "--pipeline",
+        action="store_true",
+        help="lockstep with one step of command delay: the simulator integrates with the previous "
+        "sample's wrench while the controller computes the next (faster on several cores)",
     )
     p.add_argument("--log-dir", metavar="DIR", help="keep the generated files and node logs in DIR")
     p.set_defaults(func=run)

@@ -24,6 +24,7 @@ a timer on the steady clock, so it keeps reporting when sim time stalls.
 from __future__ import annotations
 
 import array
+import faulthandler
 import os
 import re
 import sys
@@ -448,6 +449,8 @@ def run_node(
     # Fast DDS publishes in the caller's thread: about half the CPU per message of its default
     # asynchronous mode here, and lower latency (measured in benchmarks/bench_ros.py).
     os.environ.setdefault("RMW_FASTRTPS_PUBLICATION_MODE", "SYNCHRONOUS")
+    # A crash in the middleware (SIGSEGV, SIGABRT) prints every thread's Python stack to stderr.
+    faulthandler.enable()
     rclpy.init(args=list(args) if args is not None else None)
     node: Node | None = None
     executor: rclpy.executors.Executor | None = None

@@ -13,6 +13,7 @@ Usage: ``player LOG.mcap [--rate X] [--topics T ...] [--clock [HZ]] [--loop] [--
 from __future__ import annotations
 
 import argparse
+import faulthandler
 import signal
 import sys
 import threading
@@ -125,6 +126,7 @@ def _run_node(
         stop.set()
 
     # Our own handlers: playback runs in this thread (no spin), and must stop between messages.
+    faulthandler.enable()  # a crash in the middleware prints the Python stacks to stderr
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     node = None

@@ -17,6 +17,7 @@ Parameters: ``output``, ``topics``, ``flush_period`` (s), ``discovery_period`` (
 
 from __future__ import annotations
 
+import faulthandler
 import functools
 import signal
 import sys
@@ -191,6 +192,7 @@ class Recorder(Node):
 
 def main(args: Sequence[str] | None = None) -> int:
     """Entry point of the ``recorder`` console script (``ros2 run auv_homing_ros recorder``)."""
+    faulthandler.enable()  # a crash in the middleware prints the Python stacks to stderr
     rclpy.init(args=list(args) if args is not None else None)
     node: Recorder | None = None
     status = 0

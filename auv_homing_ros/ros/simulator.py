@@ -11,7 +11,9 @@ nodes run with ``use_sim_time``. ``rate`` is the real-time factor: simulation se
 second (0: as fast as the loop goes). With ``lockstep`` (the default) each AHRS sample waits for the
 wrench computed from it (matched by stamp, at most ``lockstep_timeout`` wall seconds), so the loop
 is the core simulation's — command from the sample at t_k, held over [t_k, t_k + dt] — at whatever
-speed the processes allow.
+speed the processes allow. With ``pipeline`` as well, the step [t_k, t_k + dt] integrates with the
+command of the previous sample while the controller computes the command of the sample at t_k, so
+the two processes work at the same time: one integration step (``sim.dt``) of command delay.
 
 Start and end. Before t = 0 advances the node publishes the t = 0 sensors (stamped −1 ms) until
 ``controller/state`` says ``homing`` (at most ``start_timeout``). It stops when the USBL array centre
@@ -56,6 +58,7 @@ from auv_homing_ros.core.scenario import Scenario, load_scenario
 from auv_homing_ros.core.sim import array_centre, rk4_step
 from auv_homing_ros.core.usbl import arrival_times
 from auv_homing_ros.errors import ConfigError
+from auv_homing_ros.log.topics import DEFAULT_RECORD_TOPICS
 from auv_homing_ros.ros import conversions as conv
 from auv_homing_ros.ros.params import (
     RELIABLE_QOS,
@@ -102,6 +105,14 @@ PARAMETERS: tuple[ParamSpec, ...] = (
         read_only=True,
     ),
     ParamSpec(
+        "pipeline",
+        False,
+        "with lockstep: integrate each step with the wrench of the previous AHRS sample, so the controller "
+        "computes while the simulator integrates and publishes (one integration step of command delay; "
+        "faster on a multi-core machine) [bool]",
+        read_only=True,
+    ),
+    ParamSpec(
         "lockstep_timeout",
         1.0,
         "longest wait for the command of one AHRS sample before going on with the held one (counted as "
@@ -136,10 +147,25 @@ PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec(
         "start_delay",
         0.0,
-        "shortest time the t = 0 handshake lasts, so that a recorder started with the nodes has "
-        "subscribed to every topic before the run begins [s, wall]",
+        "shortest time the t = 0 handshake lasts, so that subscribers started with the nodes are matched "
+        "before the run begins; with start_wait_node, counted from when that node has subscribed to every "
+        "topic [s, wall]",
         min=0.0,
         max=60.0,
+        read_only=True,
+    ),
+    ParamSpec(
+        "start_wait_node",
+        "",
+        "hold t = 0 until the node of this name (in this namespace; e.g. 'recorder') subscribes to each of "
+        "start_wait_topics that has a publisher, so that a recording starts with the run; empty: do not wait",
+        read_only=True,
+    ),
+    ParamSpec(
+        "start_wait_topics",
+        list(DEFAULT_RECORD_TOPICS),
+        "the topics start_wait_node must subscribe to (default: the recorder's default list); relative "
+        "names resolve in this node's namespace",
         read_only=True,
     ),
     ParamSpec(
@@ -227,6 +253,9 @@ class SimulatorNode(Node):
         self._clock_every = max(1, round(float(p["clock_period"]) / self.cfg.dt))
         self._tau = np.zeros(3)
         self._tau_stamp_ns: int | None = None
+        # pipeline: wrenches by stamp [ns] of the AHRS sample they answer, until the step that applies them
+        self._pipeline = bool(self.params["lockstep"]) and bool(self.params["pipeline"])
+        self._taus: dict[int, np.ndarray] = {}
         self._controller_state = ""
         self._late = 0
         self._phase = "waiting for the controller"
@@ -277,9 +306,12 @@ class SimulatorNode(Node):
         w = conv.parse_wrench(msg, self.frames.convention)
         tau = w.tau
         if np.all(np.isfinite(tau)):
-            self._tau = tau
             self._wrenches += 1
             self._tau_stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+            if self._pipeline:  # applied by stamp, one step later (_apply_pipelined)
+                self._taus[self._tau_stamp_ns] = tau
+            else:
+                self._tau = tau
 
     def _on_state(self, msg: String) -> None:
         self._controller_state = conv.parse_state(msg)
@@ -362,20 +394,64 @@ class SimulatorNode(Node):
         deadline = start + float(self.params["start_timeout"])
         earliest = start + float(self.params["start_delay"])
         R = rot_from_quat(self.x[3:7])
-        while self._controller_state != "homing" or time.monotonic() < earliest:
+        waiting: list[str] = []
+        while self._controller_state != "homing" or time.monotonic() < earliest or waiting:
             if time.monotonic() > deadline:
+                if waiting:
+                    raise ConfigError(
+                        f"start_wait_node: {self.params['start_wait_node']!r} did not subscribe to "
+                        f"{', '.join(waiting)} within start_timeout = {self.params['start_timeout']:g} s"
+                    )
                 raise ConfigError(
                     "no controller reached state 'homing' within start_timeout = "
                     f"{self.params['start_timeout']:g} s (controller/state: "
                     f"{self._controller_state or 'nothing received'}); are a controller and a usbl_driver "
                     "running on this ROS domain with the same array?"
                 )
+            waiting = self._not_yet_subscribed()
+            if waiting:  # start_delay counts from when start_wait_node has subscribed to everything
+                earliest = time.monotonic() + float(self.params["start_delay"])
             self._clock_pub.publish(conv.build_clock(0.0))
             self._publish_dvl(HANDSHAKE_STAMP, R)
             self._publish_ping(R)
             self._publish_imu(HANDSHAKE_STAMP)
             self._spin_until(executor, lambda: self._controller_state == "homing", time.monotonic() + 0.1)
         self.get_logger().info("controller is homing: starting the simulation")
+
+    def _apply_pipelined(self, executor: Executor, stamp: int | None) -> None:
+        """Pipeline: take the wrench answering the AHRS sample stamped ``stamp`` [ns] as τ of this step.
+
+        Waits for it at most ``lockstep_timeout`` (then keeps the held τ, counted late); ``None`` (no
+        sample in the previous step, during ``stop_ahrs``): the latest wrench received (a watchdog's).
+        """
+        if stamp is None:
+            if self._taus:
+                self._tau = self._taus[max(self._taus)]
+        else:
+            timeout = time.monotonic() + float(self.params["lockstep_timeout"])
+            if self._spin_until(executor, lambda: stamp in self._taus, timeout):
+                self._tau = self._taus[stamp]
+            else:
+                self._late += 1
+        newest = max(self._taus, default=None) if stamp is None else stamp
+        for old in [s for s in self._taus if newest is not None and s <= newest]:
+            del self._taus[old]
+
+    def _not_yet_subscribed(self) -> list[str]:
+        """Topics of ``start_wait_topics`` with a publisher but no ``start_wait_node`` subscription yet."""
+        name = str(self.params["start_wait_node"])
+        if not name:
+            return []
+        ns = self.get_namespace()
+        missing = []
+        for wanted in self.params["start_wait_topics"]:
+            topic = self.resolve_topic_name(str(wanted))
+            if self.count_publishers(topic) == 0:
+                continue
+            subs = self.get_subscriptions_info_by_topic(topic)
+            if not any(i.node_name == name and i.node_namespace == ns for i in subs):
+                missing.append(topic)
+        return missing
 
     def run(self, executor: Executor) -> None:
         """Wait for the controller, simulate until arrival or the time limit, announce the end."""
@@ -387,6 +463,9 @@ class SimulatorNode(Node):
         self._states_seen = [self._controller_state]
         self._wall_start = wall0 = time.monotonic()
         t = 0.0
+        # pipeline: stamp [ns] of the AHRS sample whose wrench the next step applies; the first step
+        # applies the answer to the t = 0 handshake (the same sensors, stamped HANDSHAKE_STAMP)
+        pending: int | None = _ns(HANDSHAKE_STAMP)
         for k in range(cfg.n_steps + 1):
             self.k = k
             t = k * dt
@@ -407,13 +486,23 @@ class SimulatorNode(Node):
                 n = self._wrenches
                 wait = float(self.params["fault_wait"]) if lockstep else 0.0
                 self._spin_until(executor, lambda n=n: self._wrenches > n, time.monotonic() + wait)  # type: ignore[misc]
+                if self._pipeline:  # the previous sample's wrench, or else the watchdog's
+                    self._apply_pipelined(executor, pending)
+                    pending = None
             elif k % cfg.ahrs_every == 0:
                 self._publish_imu(t, nan=self._fault("nan_burst_imu", t))
-                if lockstep:
+                if self._pipeline:
+                    # This step integrates with the previous sample's wrench; this one's is applied next.
+                    self._apply_pipelined(executor, pending)
+                    pending = _ns(t)
+                elif lockstep:
                     stamp = _ns(t)
                     timeout = time.monotonic() + float(self.params["lockstep_timeout"])
                     if not self._spin_until(executor, lambda s=stamp: self._tau_stamp_ns == s, timeout):  # type: ignore[misc]
                         self._late += 1
+            elif self._pipeline and pending is not None:
+                self._apply_pipelined(executor, pending)
+                pending = None
             centre = array_centre(self.x, tr.offset)
             self._range = rng = float(np.linalg.norm(tr.pinger - centre))
             if rng < self._cpa:
@@ -456,6 +545,7 @@ class SimulatorNode(Node):
             "sim_realtime_factor": t_end / wall if wall > 0 else math.inf,
             "late_commands": self._late,
             "lockstep": bool(self.params["lockstep"]),
+            "pipeline": self._pipeline,
             "frame_convention": self.frames.convention.value,
             "range_end_m": self._range,
             "faults": self.faults,

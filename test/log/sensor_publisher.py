@@ -13,6 +13,7 @@ import time
 
 import rclpy
 from geometry_msgs.msg import TwistWithCovarianceStamped
+from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
@@ -93,6 +94,9 @@ def main() -> int:
         while time.monotonic() < end:
             executor.spin_once(timeout_sec=max(0.0, min(0.05, end - time.monotonic())))
     finally:
+        # Reliable samples still unacknowledged when the writer is destroyed are lost: wait for the acks.
+        for pub in pubs.values():
+            pub.wait_for_all_acked(Duration(seconds=5.0))
         print(json.dumps({"published": published}), flush=True)
         node.destroy_node()
         rclpy.try_shutdown()

@@ -91,8 +91,14 @@ def test_enable_service_zeroes_the_wrench_within_one_control_period(
     assert probe.spin_until(future.done, 20.0)
     assert future.result().success and "disabled" in future.result().message
     # The node publishes a zero wrench at once, before answering; each later sample gives zero too.
+    # (The inputs' stamps count from 0 while the zero wrench and the steady-clock watchdog's commands are
+    # stamped with the node's clock, so the answer to the next sample is found by its own stamp.)
     t_disabled = inputs.publish()
-    after = wrench.wait_for(lambda m: conv.time_from_msg(m.header.stamp) >= t_disabled - 1e-9, timeout=10.0)
+    after = wrench.wait_for(
+        lambda m: abs(conv.time_from_msg(m.header.stamp) - t_disabled) < 1e-9,
+        timeout=10.0,
+        what=f"answering the sample stamped {t_disabled:.2f} s",
+    )
     zero_index = next(
         i for i in range(n_before, len(wrench.messages)) if not np.any(_tau(wrench.messages[i]))
     )

@@ -66,6 +66,36 @@ def test_paper_scenario_arrives_like_the_core_simulation(launcher: ProcessLaunch
     assert not [name for name, pid in pids.items() if _alive(pid)], "node processes left after sil returned"
 
 
+def test_pipelined_sil_arrives_like_the_core_simulation(launcher: ProcessLauncher) -> None:
+    # A pinger about 100 m away (arrival after about 106 s): one step of command delay must not move
+    # the arrival time by more than the issue's 2 %.
+    near = ["--set", "scenario.target_position=[100.0,40.0,60.0]"]
+    core = subprocess.run(
+        [sys.executable, "-m", "auv_homing_ros.cli", "simulate", "paper_section6", "--json", *near],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    expected = json.loads(core.stdout.strip().splitlines()[-1])
+    sil = launcher.start_command(
+        ["auv-homing", "sil", "paper_section6", "--json", "--pipeline", *near], name="sil_pipeline"
+    )
+    assert sil.wait_exit(timeout=900.0) == 0, sil.output
+    summary = _json_line(sil)
+    assert summary["pipeline"] is True and summary["lockstep"] is True
+    assert summary["arrived"] is True and summary["late_commands"] == 0, summary
+    t_sil, t_core = float(summary["t_arrival_s"]), float(expected["t_arrival_s"])  # type: ignore[arg-type]
+    assert abs(t_sil - t_core) <= 0.02 * t_core, (t_sil, t_core)
+
+
+def test_pipeline_needs_lockstep(launcher: ProcessLauncher) -> None:
+    sil = launcher.start_command(
+        ["auv-homing", "sil", "paper_section6", "--pipeline", "--no-lockstep", "--rate", "5"], name="sil_bad"
+    )
+    assert sil.wait_exit(timeout=60.0) == 2, sil.output
+    assert "--pipeline is a lockstep mode" in sil.output
+
+
 def _sil_trajectory(launcher: ProcessLauncher, probe: RosProbe, frames: str) -> dict[int, np.ndarray]:
     """Run 60 s of the paper scenario in ``frames``; ground-truth positions (NED) by stamp [ns]."""
     truth = probe.collect(Odometry, "sim/ground_truth", SENSOR_QOS)

@@ -65,7 +65,13 @@ def test_stop_ahrs_gives_safe_then_recovers_and_arrives(launcher: ProcessLaunche
     assert float(summary["cpa_m"]) <= 1.0  # type: ignore[arg-type]
 
 
-@pytest.mark.parametrize(("how", "extra"), [("overflight", []), ("range", ["--range"])])
+# With range the controller's arrival radius is 2.5 m. The closest approach is about 1 m but not the same on
+# every machine (lockstep waits for each wrench, not for each ping's TDOAs, which reach the controller
+# through the driver), and with the default 1 m radius the range case ended by overflight on the CI machine.
+RANGE = ["--range", "--param", "controller.arrival_radius=2.5"]
+
+
+@pytest.mark.parametrize(("how", "extra"), [("overflight", []), ("range", RANGE)])
 def test_vehicle_stops_near_the_pinger_instead_of_circling(
     launcher: ProcessLauncher, probe: RosProbe, how: str, extra: list[str]
 ) -> None:
