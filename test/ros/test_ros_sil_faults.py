@@ -65,10 +65,12 @@ def test_stop_ahrs_gives_safe_then_recovers_and_arrives(launcher: ProcessLaunche
     assert float(summary["cpa_m"]) <= 1.0  # type: ignore[arg-type]
 
 
-# With range the controller's arrival radius is 2.5 m. The closest approach is about 1 m but not the same on
-# every machine (lockstep waits for each wrench, not for each ping's TDOAs, which reach the controller
-# through the driver), and with the default 1 m radius the range case ended by overflight on the CI machine.
-RANGE = ["--range", "--param", "controller.arrival_radius=2.5"]
+# With range the controller's arrival radius is 2 m. Slowing down inside slow_radius, the vehicle passes the
+# pinger at about 1.4 m here (1.39 and 1.40 m in two runs), outside the default 1 m radius, so that case
+# ended by overflight. The trajectory is not the same on every machine: lockstep waits for each wrench,
+# not for each ping's TDOAs, which reach the controller through the driver. Arrival at <= 2 m keeps the
+# closest approach within the 2 m asserted below (at 2.5 m it was 2.17 m in a fresh-clone CI run).
+RANGE = ["--range", "--param", "controller.arrival_radius=2.0"]
 
 
 @pytest.mark.parametrize(("how", "extra"), [("overflight", []), ("range", RANGE)])
