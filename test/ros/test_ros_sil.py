@@ -127,8 +127,11 @@ def test_enu_flu_gives_the_same_trajectory_as_ned_frd(launcher: ProcessLauncher,
     assert len(common) > 500, (len(ned), len(enu))  # 10 Hz over 60 s, allowing a few lost samples
     a = np.array([ned[k] for k in common])
     b = np.array([enu[k] for k in common])
+    # The vehicle did move (and turn: the pinger is not straight ahead): over ground at least
+    # V_d - |v_c| = 1 m/s. (Samples the probe lost shorten the span: a fixed 100 m failed on CI with 98.8 m.)
+    span_s = (common[-1] - common[0]) * 1e-9
     moved = np.linalg.norm(a[-1, :3] - a[0, :3])
-    assert moved > 100.0  # the vehicle did move (and turn: the pinger is not straight ahead)
+    assert span_s > 40.0 and moved > 1.0 * span_s, (span_s, moved)
     np.testing.assert_allclose(b[:, :3], a[:, :3], atol=0.05)  # [m] positions, back in NED
     np.testing.assert_allclose(b[:, 3:], a[:, 3:], atol=1e-3)  # [m/s] body velocities, back in FRD
 
