@@ -423,18 +423,19 @@ class SimulatorNode(Node):
 
         Waits for it at most ``lockstep_timeout`` (then keeps the held τ, counted late); ``None`` (no
         sample in the previous step, during ``stop_ahrs``): the latest wrench received (a watchdog's).
+        Wrenches up to that stamp are then dropped.
         """
         if stamp is None:
-            if self._taus:
-                self._tau = self._taus[max(self._taus)]
+            if not self._taus:
+                return
+            stamp = max(self._taus)
         else:
+            want = stamp
             timeout = time.monotonic() + float(self.params["lockstep_timeout"])
-            if self._spin_until(executor, lambda: stamp in self._taus, timeout):
-                self._tau = self._taus[stamp]
-            else:
+            if not self._spin_until(executor, lambda: want in self._taus, timeout):
                 self._late += 1
-        newest = max(self._taus, default=None) if stamp is None else stamp
-        for old in [s for s in self._taus if newest is not None and s <= newest]:
+        self._tau = self._taus.get(stamp, self._tau)
+        for old in [s for s in self._taus if s <= stamp]:
             del self._taus[old]
 
     def _not_yet_subscribed(self) -> list[str]:

@@ -43,14 +43,19 @@ def _domain() -> str:
     return os.environ["ROS_DOMAIN_ID"]
 
 
-def test_paper_scenario_arrives_like_the_core_simulation(launcher: ProcessLauncher) -> None:
+def _core_summary(*args: str) -> dict[str, object]:
+    """``auv-homing simulate paper_section6 --json ARGS`` (the core simulation): its JSON summary."""
     core = subprocess.run(
-        [sys.executable, "-m", "auv_homing_ros.cli", "simulate", "paper_section6", "--json"],
+        [sys.executable, "-m", "auv_homing_ros.cli", "simulate", "paper_section6", "--json", *args],
         capture_output=True,
         text=True,
         check=True,
     )
-    expected = json.loads(core.stdout.strip().splitlines()[-1])
+    return dict(json.loads(core.stdout.strip().splitlines()[-1]))
+
+
+def test_paper_scenario_arrives_like_the_core_simulation(launcher: ProcessLauncher) -> None:
+    expected = _core_summary()
     sil = launcher.start_command(["auv-homing", "sil", "paper_section6", "--json"], name="sil")
     pids = _node_pids(sil)
     assert set(pids) == {"simulator", "usbl_driver", "controller"}
@@ -70,13 +75,7 @@ def test_pipelined_sil_arrives_like_the_core_simulation(launcher: ProcessLaunche
     # A pinger about 100 m away (arrival after about 106 s): one step of command delay must not move
     # the arrival time by more than the issue's 2 %.
     near = ["--set", "scenario.target_position=[100.0,40.0,60.0]"]
-    core = subprocess.run(
-        [sys.executable, "-m", "auv_homing_ros.cli", "simulate", "paper_section6", "--json", *near],
-        capture_output=True,
-        text=True,
-        check=True,
-    )
-    expected = json.loads(core.stdout.strip().splitlines()[-1])
+    expected = _core_summary(*near)
     sil = launcher.start_command(
         ["auv-homing", "sil", "paper_section6", "--json", "--pipeline", *near], name="sil_pipeline"
     )
