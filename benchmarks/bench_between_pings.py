@@ -104,7 +104,53 @@ def main(argv: list[str] | None = None) -> int:
             f"{r['yaw_overshoot_deg']:8.3f} "
             f"{r['pitch_overshoot_deg']:9.3f} {r['max_abs_tau_r']:8.2f}"
         )
+    figures = verdicts(rows)
+    for f in figures:
+        print(f"{'met' if f['met'] else 'NOT met':>8}  {f['name']}: {f['note']}")
+    print("BENCH_JSON " + json.dumps({"figures": figures}))
     return 0
+
+
+#: (row key, what it is, unit) of the figures compared with the continuous run.
+COMPARED = (
+    ("path_length_m", "path length", "m"),
+    ("max_deviation_m", "largest distance from the continuous run", "m"),
+    ("yaw_overshoot_deg", "yaw turn overshoot", "deg"),
+    ("pitch_overshoot_deg", "pitch turn overshoot", "deg"),
+)
+
+
+#: Overshoots closer than this count as equal [deg]: the paper scenario's yaw turn overshoots by
+#: about 6e-5 deg in every mode, and those differences are not a verdict on the method.
+OVERSHOOT_EQUAL_DEG = 1e-3
+
+
+def verdicts(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Issue 5, item 3, per ping period and figure: the verdicts of rotation against the hold.
+
+    Rotation must stay at least as close to the continuous run (``rows[0]``) as the zero-order
+    hold in turn overshoot, and strictly closer in path length and largest deviation.
+    """
+    ref = rows[0]
+    out = []
+    for period in sorted({r["ping_period_s"] for r in rows[1:]}):
+        by_mode = {r["mode"]: r for r in rows[1:] if r["ping_period_s"] == period}
+        rot, hold = by_mode["rotate"], by_mode["hold"]
+        for key, what, unit in COMPARED:
+            e_rot, e_hold = abs(rot[key] - ref[key]), abs(hold[key] - ref[key])
+            strict = key in ("path_length_m", "max_deviation_m")
+            out.append(
+                {
+                    "name": f"{what}, {period:g} s pings: |rotate - continuous| vs |hold - continuous|",
+                    "unit": unit,
+                    "median": e_rot,
+                    "baseline": {"hold": e_hold},
+                    "target": "< hold" if strict else "<= hold",
+                    "met": bool(e_rot < e_hold if strict else e_rot <= e_hold + OVERSHOOT_EQUAL_DEG),
+                    "note": f"rotate {e_rot:.3f} {unit}, hold {e_hold:.3f} {unit} off the continuous run",
+                }
+            )
+    return out
 
 
 if __name__ == "__main__":

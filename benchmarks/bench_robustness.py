@@ -10,7 +10,8 @@ closest approach of the array centre within 2 m, then arrival declared. Prints a
 ``BENCH_JSON {...}``; runs are seeded (run i: seed i; ``--first`` starts elsewhere, e.g. for a
 held-out set of runs).
 
-Settings (applied before ``--set``/``--supervisor``, which override them; both are printed):
+Settings: those of ``config/controller_robust.yaml``, the controller's overlay for a vehicle (read at
+start, applied before ``--set``/``--supervisor``, which override them; both are printed):
 
 - Gains: the paper's eqs. (11)/(13) with V_d = 2 m/s, k2 = 0.025, K3 = diag(40, 40) (Section VI)
   and **K1 = diag(0, 0.04, 0.04) instead of the paper's 1e-4**. With K3 fast, eq. (13) makes
@@ -55,6 +56,7 @@ import json
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -62,10 +64,36 @@ import numpy as np
 if TYPE_CHECKING:
     from auv_homing_ros.core.supervisor import SupervisorParams
 
-#: Scenario overrides of every run, before the user's ``--set`` (see the module docstring).
-BENCH_SET: tuple[str, ...] = ("controller.K1=[0,0.04,0.04]",)
-#: Supervisor settings of every run (SupervisorParams keys), before the user's ``--supervisor``.
-BENCH_SUPERVISOR: tuple[str, ...] = ("tdoa_timeout=5.0",)
+#: The controller's parameter overlay whose settings every run uses (before the user's ``--set`` and
+#: ``--supervisor``): what the campaign measures is what a vehicle loads with that file.
+ONBOARD_FILE = Path(__file__).resolve().parents[1] / "config" / "controller_robust.yaml"
+#: Parameters of the controller node that are the law's (the scenario's ``controller`` section).
+LAW_KEYS = ("desired_speed", "K1", "k2", "K3", "use_current", "saturate")
+
+
+def onboard_settings(path: Path = ONBOARD_FILE) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """(scenario overrides, supervisor items) of a controller parameter file (``controller:
+    ros__parameters:``): law gains become ``controller.KEY=VALUE``, supervisor settings
+    ``KEY=VALUE`` (SupervisorParams field names, which the node's parameters share)."""
+    import yaml
+
+    from auv_homing_ros.core.supervisor import SupervisorParams
+
+    try:
+        values = yaml.safe_load(path.read_text())["controller"]["ros__parameters"]
+    except (OSError, yaml.YAMLError, KeyError, TypeError) as exc:
+        raise SystemExit(f"{path}: not a controller parameter file ({exc})") from None
+    fields = set(SupervisorParams.__dataclass_fields__)
+    law, onboard = [], []
+    for key, value in values.items():
+        if key not in LAW_KEYS and key not in fields:
+            raise SystemExit(f"{path}: {key!r} is neither a law gain nor a supervisor field")
+        text = json.dumps(value, separators=(",", ":"))  # YAML reads JSON; no spaces to quote
+        if key in LAW_KEYS:
+            law.append(f"controller.{key}={text}")
+        else:
+            onboard.append(f"{key}={text}")
+    return tuple(law), tuple(onboard)
 
 
 def supervisor_params(items: tuple[str, ...], arrival_radius: float) -> SupervisorParams:
@@ -87,8 +115,8 @@ def one_run(
     i: int,
     min_dist: float = 600.0,
     max_dist: float = 900.0,
-    extra: tuple[str, ...] = BENCH_SET,
-    supervisor: tuple[str, ...] = BENCH_SUPERVISOR,
+    extra: tuple[str, ...] = (),
+    supervisor: tuple[str, ...] = (),
 ) -> dict[str, Any]:
     from auv_homing_ros.core.scenario import load_scenario
     from auv_homing_ros.core.supervised_run import SensorFaults, run_supervised
@@ -149,8 +177,9 @@ def main(argv: list[str] | None = None) -> int:
         help="SupervisorParams setting for every run (e.g. tdoa_timeout=3.0)",
     )
     args = ap.parse_args(argv)
-    settings = (*BENCH_SET, *args.set)
-    onboard = (*BENCH_SUPERVISOR, *args.supervisor)
+    law, supervisor = onboard_settings()
+    settings = (*law, *args.set)
+    onboard = (*supervisor, *args.supervisor)
     from auv_homing_ros.errors import ConfigError
 
     try:
@@ -182,6 +211,7 @@ def main(argv: list[str] | None = None) -> int:
         f"in {wall:.0f} s ({args.workers} workers), "
         f"starts {args.min_dist:g}-{args.max_dist:g} m from the pinger"
     )
+    print(f"  settings of {ONBOARD_FILE.relative_to(ONBOARD_FILE.parents[1])}, then the command line:")
     print(f"  --set {' '.join(settings)}  --supervisor {' '.join(onboard)}")
     print(f"{'success (CPA <= 2 m, then arrival declared)':48} {len(ok)}/{len(results)} = {100 * rate:.1f} %")
     print(f"{'  of which with a bottom-lock loss':48} {sum(r['success'] for r in loss)}/{len(loss)}")

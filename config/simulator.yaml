@@ -10,7 +10,8 @@ simulator:
     # lockstep). Runtime-settable.
     rate: 1.0
     # Wait for the wrench computed from each AHRS sample before integrating (the core simulation's
-    # loop, deterministic); needs the controller's control_rate 0.0. Read-only.
+    # loop); needs the controller's control_rate 0.0. Read-only. Not bit-for-bit repeatable: the
+    # TDOAs pass through usbl_driver without a wait, so a ping can reach the controller a step late.
     lockstep: true
     # With lockstep: integrate each step with the previous AHRS sample's wrench while the controller
     # computes the next one (one step of command delay; faster on several cores). Read-only.
@@ -25,6 +26,9 @@ simulator:
        controller/wrench, controller/state, sim/ground_truth, /clock, /diagnostics]
     clock_period: 0.0                    # [s sim] period of /clock; 0.0 = every integration step
     ground_truth_rate: 10.0              # [Hz sim] rate of sim/ground_truth
+    # Also publish usbl/range (array centre -> pinger, as a transponder's two-way travel time would
+    # give) with every ping; the controller then slows down and declares arrival by range. Read-only.
+    publish_range: false
     summary_file: ""                     # JSON summary written at the end (empty: none). Read-only.
     exit_on_end: false                   # exit at arrival / time limit (the SIL runner sets true)
     frame_convention: ned_frd            # ned_frd (paper) or enu_flu (REP-103). Read-only.

@@ -1,15 +1,14 @@
-"""The ROS figures, measured by the scripts of the ROS and MCAP engineers in ``benchmarks/``.
+"""The figures measured by the scripts in ``benchmarks/`` (see :data:`EXTERNAL_SCRIPTS`).
 
-``benchmarks/bench_ros.py`` (controller latency against a bare rclpy round trip, SIL real-time
-factor with and without recording) and ``benchmarks/bench_recorder.py`` (recorder messages/s
-without loss) run as subprocesses with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and
-``ROS_DOMAIN_ID=63`` (a private domain). The contract with the scripts, kept tolerant:
+Through ROS (controller latency, SIL real-time factor), the recorder, between pings and the
+robustness campaign. Each runs as a subprocess with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``
+and ``ROS_DOMAIN_ID=63`` (a private domain). The contract with the scripts, kept tolerant:
 
 - if the last stdout line that starts with ``BENCH_JSON `` holds a JSON object, its figures are
   used: ``{"figures": [{"name": ..., "unit": ..., "median": ..., "p99": ..., "min": ..., "max": ...,
   "n": ..., "baseline": {"name": ..., "median": ..., "p99": ...}, "target": ..., "met": true/false,
   "note": ...}, ...]}`` (every key but ``name`` optional), or a flat ``{"name": number, ...}``;
-- otherwise the script's own stdout (its printed table of measured numbers) is quoted verbatim;
+- the script's own stdout (its printed table of measured numbers) is quoted verbatim either way;
 - a missing script is reported "not measured (script missing)"; with ``--quick`` the scripts are
   not run ("not measured (--quick)") because they take minutes of real time.
 """
@@ -33,6 +32,10 @@ EXTERNAL_SCRIPTS = {
     "benchmarks/bench_recorder.py": "recorder: messages per second without loss",
     "benchmarks/bench_sil_recording.py": "SIL real-time factor with and without recording; "
     "recorder CPU during SIL",
+    "benchmarks/bench_between_pings.py": "between pings (issue 5, item 3): zero-order hold against rotation "
+    "by the attitude change, 1 s and 2 s pings, against a ping every step",
+    "benchmarks/bench_robustness.py": "robustness campaign (issue 5, item 7): 200 supervised runs with "
+    "bad sensors and the settings of config/controller_robust.yaml; success rate >= 99 %",
 }
 
 

@@ -71,7 +71,7 @@ def render_markdown(res: dict[str, Any]) -> str:
             ["git commit", m["git_commit"]],
         ],
     )
-    lines += ["## Targets (issue 6)", ""]
+    lines += ["## Targets", ""]
     lines += _table(
         ["figure", "target", "measured (median)", "verdict"],
         [[t["figure"], t["target"], t["measured"], f"**{t['verdict']}**"] for t in res["targets"]],
@@ -320,7 +320,7 @@ def _quality(res: dict[str, Any]) -> list[str]:
 
 
 def _external(res: dict[str, Any]) -> list[str]:
-    lines = ["## Through ROS and the recorder", ""]
+    lines = ["## Scripts in benchmarks/ (ROS, recorder, between pings, robustness)", ""]
     for script, e in res["external"].items():
         lines += [f"### `{script}`", "", f"Measures: {e['measures']}. Status: **{e['status']}**.", ""]
         if e.get("figures"):
@@ -332,6 +332,7 @@ def _external(res: dict[str, Any]) -> list[str]:
                     if isinstance(base, dict)
                     else str(base or "—")
                 )
+                verdict = "—" if "met" not in f else ("**met**" if f["met"] else "**not met**")
                 rows.append(
                     [
                         str(f.get("name", "")),
@@ -340,14 +341,27 @@ def _external(res: dict[str, Any]) -> list[str]:
                         f"{f.get('min', '—')} – {f.get('max', '—')}" if "min" in f else "—",
                         str(f.get("unit", "")),
                         base_txt,
+                        str(f.get("target", "—")),
+                        verdict,
                         str(f.get("note", "")),
                     ]
                 )
             lines += _table(
-                ["figure", "median", "p99", "spread", "unit", "baseline (same run)", "note"], rows
+                [
+                    "figure",
+                    "median",
+                    "p99",
+                    "spread",
+                    "unit",
+                    "baseline (same run)",
+                    "target",
+                    "verdict",
+                    "note",
+                ],
+                rows,
             )
-        if e.get("stdout") and not e.get("figures"):
-            lines += ["```", e["stdout"].rstrip(), "```", ""]
+        if e.get("stdout"):
+            lines += ["The script's output:", "", "```", e["stdout"].rstrip(), "```", ""]
         if e.get("stderr_tail"):
             lines += ["stderr (end):", "", "```", e["stderr_tail"], "```", ""]
     return lines

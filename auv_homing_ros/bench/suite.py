@@ -23,7 +23,7 @@ from auv_homing_ros.bench.external import run_external
 from auv_homing_ros.bench.machine import describe_machine
 from auv_homing_ros.bench.quality import homing_quality
 
-__all__ = ["Plan", "evaluate_targets", "run_suite"]
+__all__ = ["Plan", "evaluate_targets", "external_targets", "run_suite"]
 
 
 @dataclass(frozen=True)
@@ -104,7 +104,11 @@ def _row(figure: str, target: str, measured: str, ok: bool | None) -> dict[str, 
 
 
 def evaluate_targets(res: dict[str, Any]) -> list[dict[str, Any]]:
-    """One row per target of issue 6: the measured value (median), the target, met / not met."""
+    """One row per target: the measured value (median), the target, met / not met.
+
+    Issue 6's targets, then every figure of a ``benchmarks/`` script that states a target and
+    whether it was met (the robustness campaign's success rate, the between-pings comparisons).
+    """
     rtf = res["single_run"]["rtf"]["median"]
     rtf_cpu = res["single_run"]["rtf_cpu"]["median"]
     rows = [
@@ -180,6 +184,22 @@ def evaluate_targets(res: dict[str, Any]) -> list[dict[str, Any]]:
             bool(q["section_v_shorter_path"]),
         )
     )
-    for script, entry in res["external"].items():
-        rows.append(_row(f"ROS figures ({script})", "reported (no numeric target)", entry["status"], None))
+    return rows + external_targets(res["external"])
+
+
+def external_targets(external: dict[str, Any]) -> list[dict[str, Any]]:
+    """Rows of the targets table for the ``benchmarks/`` scripts (:func:`run_external`'s result).
+
+    One row per figure that states a ``target`` and whether it was ``met``; a script without any
+    gets one "reported" row with its status.
+    """
+    rows = []
+    for script, entry in external.items():
+        targeted = [f for f in entry.get("figures", []) if "target" in f and "met" in f]
+        for f in targeted:
+            value = f.get("median")
+            shown = f"{value:.4g} {f.get('unit', '')}".strip() if isinstance(value, int | float) else "—"
+            rows.append(_row(f"{f['name']} ({script})", str(f["target"]), shown, bool(f["met"])))
+        if not targeted:
+            rows.append(_row(f"figures of {script}", "reported (no numeric target)", entry["status"], None))
     return rows

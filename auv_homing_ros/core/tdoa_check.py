@@ -95,8 +95,9 @@ class TdoaRejection:
 class TdoaCheckParams:
     """Tolerances of the check (all times in seconds)."""
 
-    baseline_tolerance: float = 10e-6
-    """Allowed excess of |Δ_k| over baseline / Vp [s] (timing noise, sound-speed error)."""
+    baseline_tolerance: float = 20e-6
+    """Allowed excess of |Δ_k| over baseline / Vp [s] (timing noise, sound-speed error); also the
+    default of the usbl_driver's ``tdoa_tolerance``, which checks the same bound first."""
     outlier_abs: float = 10e-6
     """Residual below which a pair is never an outlier [s]."""
     outlier_sigma: float = 4.0

@@ -88,40 +88,57 @@ def _positive(value: Any) -> str | None:
     return None if value > 0.0 else "must be > 0"
 
 
+_RENAMED = {
+    "tdoa_tolerance": "tdoa_check.baseline_tolerance",
+    "tdoa_outlier_abs": "tdoa_check.outlier_abs",
+    "tdoa_outlier_sigma": "tdoa_check.outlier_sigma",
+    "tdoa_norm_tolerance": "tdoa_check.norm_tolerance",
+}
+
+
+def _core_default(name: str) -> Any:
+    """The default of node parameter ``name``: the core's :class:`SupervisorParams` default.
+
+    So the node, the core tests and the robustness campaign share one set of values.
+    """
+    field = _RENAMED.get(name, name)
+    if field.startswith("tdoa_check."):
+        return getattr(_CORE_DEFAULTS.tdoa_check, field.removeprefix("tdoa_check."))
+    return getattr(_CORE_DEFAULTS, field)
+
+
+_CORE_DEFAULTS = SupervisorParams()
+
 #: The supervisor's parameters (read-only: its timers and filters are built at start), in
 #: the supervisor's units. Names are SupervisorParams fields, except the TDOA check's
 #: (``tdoa_tolerance``, ``tdoa_outlier_abs``, ``tdoa_outlier_sigma``, ``tdoa_norm_tolerance``) and
 #: ``between_pings`` (``rotate_between_pings``).
 SUPERVISOR_PARAMETERS: tuple[ParamSpec, ...] = (
     *(
-        ParamSpec(name, default, description, min=lo, max=hi, read_only=True)
-        for name, default, description, lo, hi in (
-            ("tdoa_timeout", 3.0, "no accepted ping for this long → safe output (τ = 0) [s]", 0.01, 600.0),
+        ParamSpec(name, _core_default(name), description, min=lo, max=hi, read_only=True)
+        for name, description, lo, hi in (
+            ("tdoa_timeout", "no accepted ping for this long → safe output (τ = 0) [s]", 0.01, 600.0),
             (
                 "ahrs_timeout",
-                0.2,
                 "no accepted AHRS sample for this long → safe output (τ = 0) [s]",
                 0.001,
                 60.0,
             ),
             (
                 "dvl_ground_timeout",
-                1.0,
                 "no accepted velocity over ground for this long = bottom lock lost → degraded [s]",
                 0.001,
                 600.0,
             ),
             (
                 "dvl_water_timeout",
-                1.0,
                 "no accepted velocity through water for this long = water track lost [s]",
                 0.001,
                 600.0,
             ),
-            ("range_timeout", 3.0, "a range older than this is not used [s]", 0.01, 600.0),
+            ("range_timeout", "a range older than this is not used [s]", 0.01, 600.0),
             (
                 "current_hold_timeout",
-                60.0,
                 "after bottom lock is lost, home with the filtered current estimate this long, then the "
                 "Section IV law (current ignored) [s]",
                 0.0,
@@ -129,67 +146,58 @@ SUPERVISOR_PARAMETERS: tuple[ParamSpec, ...] = (
             ),
             (
                 "current_filter_tau",
-                10.0,
                 "time constant of the low-pass filter of the current estimate in the world frame NED [s]",
                 0.001,
                 3600.0,
             ),
-            ("quat_norm_tolerance", 0.01, "largest accepted |‖q‖ − 1| of an AHRS quaternion [-]", 1e-6, 0.5),
-            ("max_rate", 10.0, "largest accepted AHRS angular rate component [rad/s]", 0.01, 100.0),
-            ("max_dvl_speed", 20.0, "largest accepted DVL velocity component [m/s]", 0.01, 100.0),
+            ("quat_norm_tolerance", "largest accepted |‖q‖ − 1| of an AHRS quaternion [-]", 1e-6, 0.5),
+            ("max_rate", "largest accepted AHRS angular rate component [rad/s]", 0.01, 100.0),
+            ("max_dvl_speed", "largest accepted DVL velocity component [m/s]", 0.01, 100.0),
             (
                 "arrival_radius",
-                1.0,
                 "range at or below which arrival is declared (needs a range) [m]",
                 0.01,
                 1000.0,
             ),
             (
                 "slow_radius",
-                20.0,
                 "range below which the desired speed is reduced (needs a range; 0: never) [m]",
                 0.0,
                 10000.0,
             ),
-            ("slow_min_speed", 0.5, "lowest desired speed while slowing down [m/s]", 0.01, 20.0),
+            ("slow_min_speed", "lowest desired speed while slowing down [m/s]", 0.01, 20.0),
             (
                 "overflight_detection",
-                True,
                 "declare arrival on overflight (works without range) [bool]",
                 None,
                 None,
             ),
             (
                 "overflight_arm_dx",
-                0.7,
                 "overflight detection arms once a ping has d_x ≥ this (body FRD) [-]",
                 -1.0,
                 1.0,
             ),
             (
                 "overflight_dx",
-                0.0,
                 "a ping with d_x below this has the pinger behind (body FRD) [-]",
                 -1.0,
                 1.0,
             ),
             (
                 "overflight_time",
-                3.0,
                 "the pinger must stay behind in every ping for this long to declare arrival [s]",
                 0.0,
                 600.0,
             ),
             (
                 "attitude_max_gap",
-                0.1,
                 "a ping stamp may be this far past the newest AHRS stamp to take that attitude as R_ping [s]",
                 1e-4,
                 10.0,
             ),
             (
                 "tdoa_tolerance",
-                2e-5,
                 "allowed excess of |TDOA| over a pair's baseline / sound speed (a whole ping beyond the "
                 "longest baseline is rejected, a pair beyond its own is an outlier) [s]",
                 1e-9,
@@ -197,15 +205,13 @@ SUPERVISOR_PARAMETERS: tuple[ParamSpec, ...] = (
             ),
             (
                 "tdoa_outlier_abs",
-                10e-6,
                 "residual below which a TDOA pair is never an outlier [s]",
                 1e-9,
                 1e-3,
             ),
-            ("tdoa_outlier_sigma", 4.0, "outlier threshold in robust standard deviations [-]", 0.5, 100.0),
+            ("tdoa_outlier_sigma", "outlier threshold in robust standard deviations [-]", 0.5, 100.0),
             (
                 "tdoa_norm_tolerance",
-                0.2,
                 "largest accepted |‖d̂‖ − 1| of the least-squares direction (plane-wave consistency) [-]",
                 1e-4,
                 1.0,
@@ -214,19 +220,12 @@ SUPERVISOR_PARAMETERS: tuple[ParamSpec, ...] = (
     ),
     ParamSpec(
         "between_pings",
-        "rotate",
+        "rotate" if _CORE_DEFAULTS.rotate_between_pings else "hold",
         "between pings: 'rotate' the last direction with the attitude change since the ping, or 'hold' it",
         choices=("rotate", "hold"),
         read_only=True,
     ),
 )
-
-_RENAMED = {
-    "tdoa_tolerance": "tdoa_check.baseline_tolerance",
-    "tdoa_outlier_abs": "tdoa_check.outlier_abs",
-    "tdoa_outlier_sigma": "tdoa_check.outlier_sigma",
-    "tdoa_norm_tolerance": "tdoa_check.norm_tolerance",
-}
 
 
 def supervisor_params(values: Mapping[str, Any]) -> SupervisorParams:

@@ -100,8 +100,10 @@ PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec(
         "lockstep",
         True,
-        "wait for the wrench computed from each AHRS sample before integrating (deterministic loop; "
-        "needs a controller that answers every sample, control_rate 0) [bool]",
+        "wait for the wrench computed from each AHRS sample before integrating (the core simulation's "
+        "loop; the TDOAs pass through usbl_driver without a wait, so a ping can reach the controller a "
+        "step late and two runs can differ slightly); needs a controller that answers every sample, "
+        "control_rate 0 [bool]",
         read_only=True,
     ),
     ParamSpec(

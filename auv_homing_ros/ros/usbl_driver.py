@@ -30,6 +30,7 @@ from rclpy.executors import Executor
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray, String
 
+from auv_homing_ros.core.tdoa_check import TdoaCheckParams
 from auv_homing_ros.core.usbl_input import (
     PingProcessor,
     Rejection,
@@ -96,7 +97,7 @@ PARAMETERS: tuple[ParamSpec, ...] = (
     ),
     ParamSpec(
         "tdoa_tolerance",
-        2e-5,
+        TdoaCheckParams().baseline_tolerance,
         "allowed excess of |TDOA| over the pair's baseline / sound speed before a ping is rejected (timing "
         "noise, quantisation) [s]",
         min=0.0,

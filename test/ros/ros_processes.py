@@ -61,14 +61,16 @@ def _param_value(v: Any) -> str:
 
 
 def ros_args(
-    params_file: str | Path | None = None,
+    params_file: str | Path | Sequence[str | Path] | None = None,
     params: Mapping[str, Any] | None = None,
     remaps: Mapping[str, str] | None = None,
 ) -> list[str]:
-    """``--ros-args [--params-file F] [-p k:=v ...] [-r a:=b ...]`` (floats keep their decimal point)."""
+    """``--ros-args [--params-file F ...] [-p k:=v ...] [-r a:=b ...]`` (floats keep their decimal point;
+    several files are passed in order, so later ones win)."""
     args = ["--ros-args"]
-    if params_file is not None:
-        args += ["--params-file", str(params_file)]
+    files = [params_file] if isinstance(params_file, str | Path) else list(params_file or ())
+    for f in files:
+        args += ["--params-file", str(f)]
     for k, v in (params or {}).items():
         args += ["-p", f"{k}:={_param_value(v)}"]
     for a, b in (remaps or {}).items():
@@ -184,7 +186,7 @@ class ProcessLauncher:
     def start(
         self,
         executable: str,
-        params_file: str | Path | None = None,
+        params_file: str | Path | Sequence[str | Path] | None = None,
         params: Mapping[str, Any] | None = None,
         remaps: Mapping[str, str] | None = None,
         extra_args: Iterable[str] = (),

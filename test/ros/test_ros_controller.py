@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import yaml
 from geometry_msgs.msg import TwistWithCovarianceStamped, WrenchStamped
 from ros_processes import CONFIG, NodeProcess, ProcessLauncher, RosProbe
 from sensor_msgs.msg import Imu
@@ -19,9 +20,15 @@ pytestmark = pytest.mark.ros
 NED = conv.Frames.create("ned_frd")
 
 
-def _start(launcher: ProcessLauncher, array: str = "semi_spherical_17", **params: object) -> NodeProcess:
+def _start(
+    launcher: ProcessLauncher,
+    array: str = "semi_spherical_17",
+    overlays: tuple[str, ...] = (),
+    **params: object,
+) -> NodeProcess:
     launcher.start("usbl_driver", params_file=CONFIG / "usbl_driver.yaml", params={"array": array})
-    proc = launcher.start("controller", params_file=CONFIG / "controller.yaml", params=params)
+    files = [CONFIG / "controller.yaml", *(CONFIG / name for name in overlays)]
+    proc = launcher.start("controller", params_file=files, params=params)
     proc.wait_for_line(r"fingerprint", timeout=60.0)
     return proc
 
@@ -133,4 +140,23 @@ def test_runtime_gain_changes_are_validated(launcher: ProcessLauncher, probe: Ro
     assert [r.successful for r in results] == [True, True], [r.reason for r in results]
     assert probe.get_parameters("controller", ["k2", "use_current"]) == [0.05, False]
     proc.wait_for_line("law updated", timeout=10.0)
+    assert proc.stop() == 0
+
+
+def _ros_parameters(name: str) -> dict[str, object]:
+    loaded = yaml.safe_load((CONFIG / name).read_text())
+    return dict(loaded["controller"]["ros__parameters"])
+
+
+def test_robust_overlay_sets_its_keys_and_keeps_the_rest(launcher: ProcessLauncher, probe: RosProbe) -> None:
+    """config/controller_robust.yaml (the robustness campaign's settings) loaded after controller.yaml."""
+    overlay, base = _ros_parameters("controller_robust.yaml"), _ros_parameters("controller.yaml")
+    assert set(overlay) == {"K1", "tdoa_timeout"}
+    assert all(overlay[k] != base[k] for k in overlay), "the overlay must change what it lists"
+    proc = _start(launcher, overlays=("controller_robust.yaml",))
+    others = ["k2", "K3", "ahrs_timeout", "desired_speed"]
+    assert probe.get_parameters("controller", [*overlay, *others]) == [
+        *overlay.values(),
+        *(base[k] for k in others),
+    ]
     assert proc.stop() == 0

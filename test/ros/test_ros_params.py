@@ -100,3 +100,20 @@ def test_runtime_changes_validated_then_applied(make_node: Any) -> None:
     (ok,) = node.set_parameters([Parameter("gain", value=4.0)])
     assert ok.successful
     assert seen == [{"gain": 4.0}] and params["gain"] == 4.0
+
+
+@pytest.mark.parametrize("node", ["controller", "usbl_driver", "simulator"])
+def test_shipped_parameter_file_states_the_node_defaults(node: str) -> None:
+    """config/<node>.yaml documents every parameter with the value the node declares by default."""
+    import importlib
+
+    import yaml
+    from ros_processes import CONFIG
+
+    specs = importlib.import_module(f"auv_homing_ros.ros.{node}").PARAMETERS
+    shipped = yaml.safe_load((CONFIG / f"{node}.yaml").read_text())[node]["ros__parameters"]
+    shipped.pop("use_sim_time", None)  # rclpy's own parameter, not declared by the node
+    declared = {s.name: s.default for s in specs}
+    assert sorted(shipped) == sorted(declared)
+    differ = {k: (shipped[k], declared[k]) for k in declared if shipped[k] != declared[k]}
+    assert not differ, f"config/{node}.yaml (shipped, declared): {differ}"

@@ -1,0 +1,118 @@
+"""The benchmark scripts' own logic: what the robustness campaign runs, the between-pings verdicts,
+and how the suite turns a script's figures into rows of the targets table."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+import pytest
+import yaml
+
+from auv_homing_ros.bench.external import parse_bench_output
+from auv_homing_ros.bench.suite import external_targets
+from auv_homing_ros.core.scenario import load_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _script(name: str) -> ModuleType:
+    """Import ``benchmarks/<name>.py`` (not a package) as a module."""
+    spec = importlib.util.spec_from_file_location(name, ROOT / "benchmarks" / f"{name}.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module  # dataclasses and pickling look the module up by name
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_robustness_campaign_runs_the_shipped_controller_overlay() -> None:
+    """Every campaign run uses config/controller_robust.yaml's values, through the scenario (law
+    gains) and the supervisor (timeouts); the file is what a vehicle loads after controller.yaml."""
+    bench = _script("bench_robustness")
+    overlay = yaml.safe_load((ROOT / "config" / "controller_robust.yaml").read_text())
+    values = overlay["controller"]["ros__parameters"]
+    law, onboard = bench.onboard_settings()
+    scn = load_scenario("paper_section6", list(law))
+    params = bench.supervisor_params(onboard, 1.0)
+    assert list(scn.get("controller.K1")) == values["K1"]
+    assert params.tdoa_timeout == values["tdoa_timeout"]
+    assert load_scenario("paper_section6").get("controller.K1") != scn.get("controller.K1")
+
+
+def test_robustness_overlay_with_an_unknown_key_is_refused(tmp_path: Path) -> None:
+    bench = _script("bench_robustness")
+    bad = tmp_path / "overlay.yaml"
+    bad.write_text("controller:\n  ros__parameters:\n    K1: [0.0, 0.1, 0.1]\n    tdoa_timout: 5.0\n")
+    with pytest.raises(SystemExit, match="'tdoa_timout' is neither"):
+        bench.onboard_settings(bad)
+    bad.write_text("usbl_driver:\n  ros__parameters: {}\n")
+    with pytest.raises(SystemExit, match="not a controller parameter file"):
+        bench.onboard_settings(bad)
+
+
+def _row(mode: str, period: float, path: float, dev: float, yaw: float = 0.0) -> dict[str, Any]:
+    return {
+        "mode": mode,
+        "ping_period_s": period,
+        "path_length_m": path,
+        "max_deviation_m": dev,
+        "yaw_overshoot_deg": yaw,
+        "pitch_overshoot_deg": 2.0,
+    }
+
+
+def test_between_pings_verdicts_compare_each_mode_with_the_continuous_run() -> None:
+    bench = _script("bench_between_pings")
+    rows = [
+        _row("continuous", 0.01, 100.0, 0.0, yaw=1.0),
+        _row("hold", 1.0, 99.0, 0.5, yaw=1.5),
+        _row("rotate", 1.0, 100.1, 0.1, yaw=1.0),
+        _row("hold", 2.0, 100.2, 0.2, yaw=1.0),  # here the hold is the closer one
+        _row("rotate", 2.0, 101.0, 0.9, yaw=1.4),
+    ]
+    got = {(f["name"].split(",")[0], f["name"].split(", ")[1].split(" ")[0]): f for f in bench.verdicts(rows)}
+    assert {k: f["met"] for k, f in got.items()} == {
+        ("path length", "1"): True,
+        ("largest distance from the continuous run", "1"): True,
+        ("yaw turn overshoot", "1"): True,
+        ("pitch turn overshoot", "1"): True,  # equal overshoots are not worse
+        ("path length", "2"): False,
+        ("largest distance from the continuous run", "2"): False,
+        ("yaw turn overshoot", "2"): False,
+        ("pitch turn overshoot", "2"): True,
+    }
+    assert got[("path length", "1")]["median"] == pytest.approx(0.1)
+    assert got[("path length", "1")]["baseline"] == {"hold": pytest.approx(1.0)}
+
+
+def test_script_figures_with_a_target_become_rows_of_the_targets_table() -> None:
+    out = "table\nBENCH_JSON " + (
+        '{"figures": [{"name": "success rate", "unit": "%", "median": 98.5, "target": ">= 99 %",'
+        ' "met": false}, {"name": "closest approach", "unit": "m", "median": 0.05}]}'
+    )
+    figures = parse_bench_output(out)
+    assert figures is not None and len(figures) == 2
+    rows = external_targets(
+        {
+            "benchmarks/a.py": {"status": "measured", "figures": figures},
+            "benchmarks/b.py": {"status": "failed (exit 1)"},
+        }
+    )
+    assert rows == [
+        {
+            "figure": "success rate (benchmarks/a.py)",
+            "target": ">= 99 %",
+            "measured": "98.5 %",
+            "verdict": "not met",
+        },
+        {
+            "figure": "figures of benchmarks/b.py",
+            "target": "reported (no numeric target)",
+            "measured": "failed (exit 1)",
+            "verdict": "n/a",
+        },
+    ]
