@@ -141,13 +141,14 @@ def verdicts(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
             strict = key in ("path_length_m", "max_deviation_m")
             out.append(
                 {
-                    "name": f"{what}, {period:g} s pings: |rotate - continuous| vs |hold - continuous|",
+                    "name": f"{what}, {period:g} s pings: rotation's difference from the continuous run "
+                    "vs the hold's",
                     "unit": unit,
                     "median": e_rot,
                     "baseline": {"hold": e_hold},
                     "target": "< hold" if strict else "<= hold",
                     "met": bool(e_rot < e_hold if strict else e_rot <= e_hold + OVERSHOOT_EQUAL_DEG),
-                    "note": f"rotate {e_rot:.3f} {unit}, hold {e_hold:.3f} {unit} off the continuous run",
+                    "note": f"rotate {e_rot:.3g} {unit}, hold {e_hold:.3g} {unit} off the continuous run",
                 }
             )
     return out

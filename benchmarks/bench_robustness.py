@@ -19,7 +19,9 @@ start, applied before ``--set``/``--supervisor``, which override them; both are 
   ω ≈ −(K1 + V_d/(‖v_R + v_c‖ K3)) S(e1) ω_c: with the paper's K1 the steering gain is the cross
   term's, about 0.025 (V_d/‖v_R + v_c‖ ≈ 1, K3 = 40). From a random start heading that is too slow:
   the line of sight turns as fast as the law turns the vehicle, the direction error stalls at
-  several degrees and the vehicle passes the pinger metres away. Seeds 0–199, ``tdoa_timeout`` 5 s:
+  several degrees and the vehicle passes the pinger metres away. Seeds 0–199, ``tdoa_timeout`` 5 s
+  (this sweep and the figures below were measured while the TDOA check's ``tdoa_tolerance`` was
+  10 µs; it is 20 µs now, as the driver's; BENCHMARKS.md has the figures of the current settings):
 
   ======================  ===========  ==========================
   K1 = diag(0, k, k), k   successes    closest approach max [m]

@@ -116,3 +116,11 @@ def test_script_figures_with_a_target_become_rows_of_the_targets_table() -> None
             "verdict": "n/a",
         },
     ]
+
+
+def test_report_tables_keep_a_pipe_inside_its_cell() -> None:
+    from auv_homing_ros.bench.report import _table
+
+    header, rule, row, end = _table(["figure", "value"], [["|a - b|", "0.5"]])
+    assert (header, rule, end) == ("| figure | value |", "|---|---|", "")
+    assert row == "| \\|a - b\\| | 0.5 |"

@@ -28,9 +28,19 @@ def _three(s: dict[str, Any], digits: int) -> str:
 
 
 def _table(header: list[str], rows: list[list[str]]) -> list[str]:
-    out = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
-    out += ["| " + " | ".join(r) + " |" for r in rows]
+    """A Markdown table; a ``|`` inside a cell is escaped so that it stays in its column."""
+
+    def cells(values: list[str]) -> str:
+        return "| " + " | ".join(v.replace("|", "\\|") for v in values) + " |"
+
+    out = [cells(header), "|" + "|".join("---" for _ in header) + "|"]
+    out += [cells(r) for r in rows]
     return [*out, ""]
+
+
+def _figure_value(value: Any) -> str:
+    """A script's figure for the table: floats to 4 significant digits, anything else as given."""
+    return f"{value:.4g}" if isinstance(value, float) else str(value)
 
 
 def render_markdown(res: dict[str, Any]) -> str:
@@ -328,7 +338,7 @@ def _external(res: dict[str, Any]) -> list[str]:
             for f in e["figures"]:
                 base = f.get("baseline")
                 base_txt = (
-                    ", ".join(f"{k} {v}" for k, v in base.items())
+                    ", ".join(f"{k} {_figure_value(v)}" for k, v in base.items())
                     if isinstance(base, dict)
                     else str(base or "—")
                 )
@@ -336,9 +346,11 @@ def _external(res: dict[str, Any]) -> list[str]:
                 rows.append(
                     [
                         str(f.get("name", "")),
-                        str(f.get("median", f.get("value", "—"))),
-                        str(f.get("p99", "—")),
-                        f"{f.get('min', '—')} – {f.get('max', '—')}" if "min" in f else "—",
+                        _figure_value(f.get("median", f.get("value", "—"))),
+                        _figure_value(f.get("p99", "—")),
+                        f"{_figure_value(f.get('min', '—'))} – {_figure_value(f.get('max', '—'))}"
+                        if "min" in f
+                        else "—",
                         str(f.get("unit", "")),
                         base_txt,
                         str(f.get("target", "—")),

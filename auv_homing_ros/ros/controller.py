@@ -88,6 +88,8 @@ def _positive(value: Any) -> str | None:
     return None if value > 0.0 else "must be > 0"
 
 
+_CORE_DEFAULTS = SupervisorParams()
+#: Node parameter → SupervisorParams field, where the names differ.
 _RENAMED = {
     "tdoa_tolerance": "tdoa_check.baseline_tolerance",
     "tdoa_outlier_abs": "tdoa_check.outlier_abs",
@@ -106,8 +108,6 @@ def _core_default(name: str) -> Any:
         return getattr(_CORE_DEFAULTS.tdoa_check, field.removeprefix("tdoa_check."))
     return getattr(_CORE_DEFAULTS, field)
 
-
-_CORE_DEFAULTS = SupervisorParams()
 
 #: The supervisor's parameters (read-only: its timers and filters are built at start), in
 #: the supervisor's units. Names are SupervisorParams fields, except the TDOA check's
