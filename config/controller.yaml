@@ -1,6 +1,7 @@
 # Parameters of the controller node (ros2 run auv_homing_ros controller --ros-args --params-file
 # config/controller.yaml). Every key is also described in the node's ParameterDescriptors.
-# Doubles must be written with a decimal point. Defaults: the paper's Section VI values.
+# Doubles must be written with a decimal point. Defaults: the paper's Section VI values. On a vehicle
+# that starts from any heading with lossy pings, load config/controller_robust.yaml after this file.
 controller:
   ros__parameters:
     # Hydrophone array: the same preset/file and sound speed as the usbl_driver's. The node compares
@@ -14,7 +15,7 @@ controller:
     desired_speed: 2.0                   # V_d [m/s], surge speed through the water, 0.01 .. 20.0
     K1: [0.0, 1.0e-4, 1.0e-4]            # diag(K1) [1/s]; k11 unused, k12 and k13 > 0; from a
                                          # random heading [0.0, 0.04, 0.04] homes more surely
-                                         # (benchmarks/bench_robustness.py)
+                                         # (config/controller_robust.yaml)
     k2: 0.025                            # surge speed error gain [1/s], > 0
     K3: [40.0, 40.0]                     # diag(K3) [1/s], pitch and yaw rate error gains, > 0
     use_current: true                    # true: Section V (current v - v_r); false: Section IV
@@ -28,7 +29,7 @@ controller:
     # Input supervision (core/supervisor.py; all read-only). Timeouts are measured on the steady
     # clock, or on sim time under use_sim_time. Stale AHRS or TDOA -> state safe, wrench = 0.
     tdoa_timeout: 3.0                    # no accepted ping for this long -> safe [s]; 3 pings at 1 Hz;
-                                         # with ~10 % lost pings use 5.0 (benchmarks/bench_robustness.py)
+                                         # with ~10 % lost pings use 5.0 (config/controller_robust.yaml)
     ahrs_timeout: 0.2                    # no accepted AHRS sample for this long -> safe [s]
     dvl_ground_timeout: 1.0              # velocity over ground stale = bottom lock lost -> degraded [s]
     dvl_water_timeout: 1.0               # velocity through water stale = water track lost [s]

@@ -248,6 +248,38 @@ def test_sigkill_of_the_sensor_source_zeroes_the_output(
     assert proc.stop() == 0
 
 
+def test_sigkill_of_the_simulator_node_gives_safe_within_the_stall_timeout(
+    launcher: ProcessLauncher, probe: RosProbe
+) -> None:
+    """The real simulator (it also owns /clock) dies mid-run: sim time stops, so only the controller's
+    wall-clock stall timeout can notice; the wrench is zero within it and the state is safe."""
+    wrench = probe.collect(WrenchStamped, "controller/wrench", SENSOR_QOS)
+    state = probe.collect(String, "controller/state", STATE_QOS)
+    stall = 0.5
+    launcher.start("usbl_driver", params_file=CONFIG / "usbl_driver.yaml", params={"use_sim_time": True})
+    controller = launcher.start(
+        "controller",
+        params_file=CONFIG / "controller.yaml",
+        params={"use_sim_time": True, "stall_timeout": stall, "watchdog_period": WATCHDOG},
+    )
+    simulator = launcher.start("simulator", params_file=CONFIG / "simulator.yaml", params={"rate": 1.0})
+    simulator.wait_for_line("starting the simulation", timeout=90.0)
+    assert probe.spin_until(lambda: _is_homing(wrench, state), timeout=30.0), (
+        controller.output + simulator.output
+    )
+    simulator.proc.send_signal(signal.SIGKILL)
+    assert simulator.wait_exit(timeout=10.0) == -signal.SIGKILL
+    killed = time.monotonic()
+    n0 = len(wrench.messages)
+    assert probe.spin_until(lambda: any(not np.any(_tau(m)) for m in wrench.messages[n0:]), timeout=5.0), (
+        "no zero wrench after the simulator died"
+    )
+    i_zero = next(i for i in range(n0, len(wrench.messages)) if not np.any(_tau(wrench.messages[i])))
+    assert wrench.stamps[i_zero] - killed <= stall + WATCHDOG + SLACK
+    assert probe.spin_until(lambda: state.messages[-1].data == "safe", timeout=5.0)
+    assert controller.stop() == 0
+
+
 def test_sigterm_of_every_node_exits_cleanly(launcher: ProcessLauncher, probe: RosProbe) -> None:
     state = probe.collect(String, "controller/state", STATE_QOS)
     driver = launcher.start(
