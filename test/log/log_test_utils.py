@@ -87,10 +87,14 @@ def write_package_log(
 
 
 def write_timeline_log(
-    path: Path, seconds: float, seed: int = 7, t0_ns: int = 1_700_000_000_000_000_000
+    path: Path,
+    seconds: float,
+    seed: int = 7,
+    t0_ns: int = 1_700_000_000_000_000_000,
+    gaps_ms: tuple[int, int] = (50, 150),
 ) -> None:
-    """A replay test log: /ahrs/imu and /usbl/tdoa events 50–150 ms apart over ``seconds``, plus a
-    latched /usbl/geometry at the start. Gaps are ≥ 50 ms, so 10 % timing is measurable."""
+    """A replay test log: /ahrs/imu and /usbl/tdoa events ``gaps_ms`` apart (uniform) over ``seconds``,
+    plus a latched /usbl/geometry at the start. Gaps are ≥ 50 ms, so 10 % timing is measurable."""
     rng = random.Random(seed)
     with McapLogWriter(path) as writer:
         writer.add_topic("/ahrs/imu", "sensor_msgs/msg/Imu", offered_qos_profiles=default_qos_yaml())
@@ -111,7 +115,7 @@ def write_timeline_log(
                 )
             else:
                 writer.write("/ahrs/imu", serialize_message(sample_message("sensor_msgs/msg/Imu", i)), t)
-            t += rng.randint(50_000_000, 150_000_000)
+            t += rng.randint(gaps_ms[0] * 1_000_000, gaps_ms[1] * 1_000_000)
             i += 1
 
 
