@@ -120,7 +120,7 @@ def test_enable_service_zeroes_the_wrench_within_one_control_period(
         if probe.spin_until(lambda: np.any(_tau(wrench.messages[-1]) != 0), 0.02):
             break
     assert np.any(_tau(wrench.messages[-1]) != 0), "homing did not resume after re-enabling"
-    assert proc.stop() == 0
+    assert proc.stop() == 0, proc.output
 
 
 def test_runtime_gain_changes_are_validated(launcher: ProcessLauncher, probe: RosProbe) -> None:
@@ -140,7 +140,7 @@ def test_runtime_gain_changes_are_validated(launcher: ProcessLauncher, probe: Ro
     assert [r.successful for r in results] == [True, True], [r.reason for r in results]
     assert probe.get_parameters("controller", ["k2", "use_current"]) == [0.05, False]
     proc.wait_for_line("law updated", timeout=10.0)
-    assert proc.stop() == 0
+    assert proc.stop() == 0, proc.output
 
 
 def _ros_parameters(name: str) -> dict[str, object]:
@@ -159,4 +159,4 @@ def test_robust_overlay_sets_its_keys_and_keeps_the_rest(launcher: ProcessLaunch
         *overlay.values(),
         *(base[k] for k in others),
     ]
-    assert proc.stop() == 0
+    assert proc.stop() == 0, proc.output

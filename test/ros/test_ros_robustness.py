@@ -145,7 +145,7 @@ def test_ahrs_stop_gives_zero_wrench_safe_and_error_then_recovers(
     assert all(not np.any(_tau(m)) for m in wrench.messages[i_zero:]), "a command while AHRS is stale"
 
     _homing(feed, wrench, state)  # AHRS back: homing again by itself
-    assert proc.stop() == 0
+    assert proc.stop() == 0, proc.output
 
 
 @pytest.mark.parametrize(
@@ -185,7 +185,7 @@ def test_bad_tdoa_array_is_rejected_counted_and_warned(
     # Rejected whole: the last good direction is still used (within tdoa_timeout), commands finite.
     assert all(np.all(np.isfinite(_tau(m))) for m in wrench.messages[n0:])
     assert state.messages[-1].data == "homing"
-    assert proc.stop() == 0
+    assert proc.stop() == 0, proc.output
 
 
 def test_bottom_lock_loss_degrades_then_falls_back_to_section_iv(
@@ -213,7 +213,7 @@ def test_bottom_lock_loss_degrades_then_falls_back_to_section_iv(
     assert np.any(_tau(wrench.messages[-1]) != 0.0), "degraded must keep homing"
     ground = _statuses(diag.messages[-1])["controller: dvl_ground"]
     assert ground.level is conv.DiagnosticLevel.WARN and "bottom lock lost" in ground.message
-    assert proc.stop() == 0
+    assert proc.stop() == 0, proc.output
 
 
 @pytest.mark.parametrize("sim_time", [False, True], ids=["steady_clock", "sim_time"])
@@ -245,7 +245,7 @@ def test_sigkill_of_the_sensor_source_zeroes_the_output(
     i_zero = next(i for i in range(n0, len(wrench.messages)) if not np.any(_tau(wrench.messages[i])))
     assert wrench.stamps[i_zero] - killed <= limit
     assert probe.spin_until(lambda: state.messages[-1].data == "safe", timeout=5.0)
-    assert proc.stop() == 0
+    assert proc.stop() == 0, proc.output
 
 
 def test_sigkill_of_the_simulator_node_gives_safe_within_the_stall_timeout(
@@ -277,7 +277,7 @@ def test_sigkill_of_the_simulator_node_gives_safe_within_the_stall_timeout(
     i_zero = next(i for i in range(n0, len(wrench.messages)) if not np.any(_tau(wrench.messages[i])))
     assert wrench.stamps[i_zero] - killed <= stall + WATCHDOG + SLACK
     assert probe.spin_until(lambda: state.messages[-1].data == "safe", timeout=5.0)
-    assert controller.stop() == 0
+    assert controller.stop() == 0, controller.output
 
 
 def test_sigterm_of_every_node_exits_cleanly(launcher: ProcessLauncher, probe: RosProbe) -> None:

@@ -73,7 +73,7 @@ def test_arrivals_topic_to_tdoa_in_paper_pair_order(
     else:
         assert dmsg.header.frame_id == "base_link"
         np.testing.assert_allclose([dmsg.vector.x, dmsg.vector.y, dmsg.vector.z], d * [1, -1, -1], atol=1e-6)
-    assert proc.stop() == 0
+    assert proc.stop() == 0, proc.output
 
 
 def _udp_endpoint(probe: RosProbe) -> tuple[str, int]:
@@ -152,7 +152,7 @@ def test_udp_input_publishes_tdoa_and_counts_bad_lines(launcher: ProcessLauncher
     assert st.level is conv.DiagnosticLevel.WARN
     proc.wait_for_line(r"WARN.*rejected a ping", timeout=10.0)
     assert proc.alive()
-    assert proc.stop() == 0
+    assert proc.stop() == 0, proc.output
 
 
 def test_bad_arrivals_message_is_counted_not_fatal(launcher: ProcessLauncher, probe: RosProbe) -> None:
@@ -179,7 +179,7 @@ def test_bad_arrivals_message_is_counted_not_fatal(launcher: ProcessLauncher, pr
     assert st.values["rejected_wrong_count"] == "1"
     assert st.values["rejected_bad_message"] == "1"
     assert st.values["rejected_non_finite"] == "1"
-    assert proc.stop() == 0
+    assert proc.stop() == 0, proc.output
 
 
 @pytest.mark.parametrize(
@@ -245,7 +245,7 @@ def test_runtime_set_parameters_rejects_invalid_with_reason(
         return st is not None and float(st.values["tdoa_tolerance"]) == 5e-5
 
     diag.wait_for(applied, timeout=30.0, what="with tdoa_tolerance 5e-5")
-    assert proc.stop() == 0
+    assert proc.stop() == 0, proc.output
 
 
 @pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
