@@ -69,33 +69,37 @@ if TYPE_CHECKING:
 #: The controller's parameter overlay whose settings every run uses (before the user's ``--set`` and
 #: ``--supervisor``): what the campaign measures is what a vehicle loads with that file.
 ONBOARD_FILE = Path(__file__).resolve().parents[1] / "config" / "controller_robust.yaml"
-#: Parameters of the controller node that are the law's (the scenario's ``controller`` section).
-LAW_KEYS = ("desired_speed", "K1", "k2", "K3", "use_current", "saturate")
 
 
 def onboard_settings(path: Path = ONBOARD_FILE) -> tuple[tuple[str, ...], tuple[str, ...]]:
-    """(scenario overrides, supervisor items) of a controller parameter file (``controller:
-    ros__parameters:``): law gains become ``controller.KEY=VALUE``, supervisor settings
-    ``KEY=VALUE`` (SupervisorParams field names, which the node's parameters share)."""
+    """(scenario overrides, supervisor items) of a controller parameter file.
+
+    The file is ROS-style (``controller: ros__parameters:``). Law gains (the scenario's
+    ``controller`` section, which the node's gain parameters are) become ``controller.KEY=VALUE``;
+    the node's supervisor parameters become ``FIELD=VALUE`` items of SupervisorParams, renamed as
+    the node renames them (:func:`~auv_homing_ros.core.supervisor.fields_of_node_parameters`).
+    """
     import yaml
 
-    from auv_homing_ros.core.supervisor import SupervisorParams
+    from auv_homing_ros.core.scenario import SCHEMA
+    from auv_homing_ros.core.supervisor import SupervisorParams, fields_of_node_parameters
 
     try:
         values = yaml.safe_load(path.read_text())["controller"]["ros__parameters"]
     except (OSError, yaml.YAMLError, KeyError, TypeError) as exc:
         raise SystemExit(f"{path}: not a controller parameter file ({exc})") from None
-    fields = set(SupervisorParams.__dataclass_fields__)
-    law, onboard = [], []
-    for key, value in values.items():
-        if key not in LAW_KEYS and key not in fields:
-            raise SystemExit(f"{path}: {key!r} is neither a law gain nor a supervisor field")
-        text = json.dumps(value, separators=(",", ":"))  # YAML reads JSON; no spaces to quote
-        if key in LAW_KEYS:
-            law.append(f"controller.{key}={text}")
-        else:
-            onboard.append(f"{key}={text}")
-    return tuple(law), tuple(onboard)
+    law_keys = SCHEMA["controller"].keys()
+    supervised = fields_of_node_parameters({k: v for k, v in values.items() if k not in law_keys})
+    known = set(SupervisorParams.__dataclass_fields__)
+    unknown = [k for k in supervised if k not in known and not k.startswith("tdoa_check.")]
+    if unknown:
+        raise SystemExit(f"{path}: {unknown[0]!r} is neither a law gain nor a supervisor parameter")
+
+    def item(key: str, value: Any) -> str:
+        return f"{key}={json.dumps(value, separators=(',', ':'))}"  # YAML reads JSON; no spaces to quote
+
+    law = tuple(item(f"controller.{k}", v) for k, v in values.items() if k in law_keys)
+    return law, tuple(item(k, v) for k, v in supervised.items())
 
 
 def supervisor_params(items: tuple[str, ...], arrival_radius: float) -> SupervisorParams:

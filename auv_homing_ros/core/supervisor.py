@@ -73,13 +73,35 @@ from auv_homing_ros.core.usbl import UsblArray
 from auv_homing_ros.errors import ConfigError
 
 __all__ = [
+    "NODE_PARAMETER_FIELDS",
     "DiagLevel",
     "DiagnosticEntry",
     "HomingState",
     "InputOutcome",
     "Supervisor",
     "SupervisorParams",
+    "fields_of_node_parameters",
 ]
+
+#: The controller node's parameter names that differ from the :class:`SupervisorParams` field
+#: (``tdoa_check.<field>`` for the TDOA check); ``between_pings`` ('rotate' / 'hold') is the flag
+#: ``rotate_between_pings``. Every other supervisor parameter of the node is the field's name.
+NODE_PARAMETER_FIELDS = {
+    "tdoa_tolerance": "tdoa_check.baseline_tolerance",
+    "tdoa_outlier_abs": "tdoa_check.outlier_abs",
+    "tdoa_outlier_sigma": "tdoa_check.outlier_sigma",
+    "tdoa_norm_tolerance": "tdoa_check.norm_tolerance",
+    "between_pings": "rotate_between_pings",
+}
+
+
+def fields_of_node_parameters(values: Mapping[str, Any]) -> dict[str, Any]:
+    """The controller node's supervisor parameters renamed for :meth:`SupervisorParams.from_mapping`."""
+    out: dict[str, Any] = {}
+    for name, value in values.items():
+        key = NODE_PARAMETER_FIELDS.get(name, name)
+        out[key] = value == "rotate" if name == "between_pings" else value
+    return out
 
 
 class HomingState(enum.StrEnum):

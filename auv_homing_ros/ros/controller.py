@@ -52,7 +52,14 @@ from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import SetBool
 
 from auv_homing_ros.core.control import ControlGains, HomingController
-from auv_homing_ros.core.supervisor import HomingState, Supervisor, SupervisorParams
+from auv_homing_ros.core.scenario import SCHEMA
+from auv_homing_ros.core.supervisor import (
+    NODE_PARAMETER_FIELDS,
+    HomingState,
+    Supervisor,
+    SupervisorParams,
+    fields_of_node_parameters,
+)
 from auv_homing_ros.core.usbl import UsblArray
 from auv_homing_ros.core.usbl_input import load_array_file, resolve_array_file
 from auv_homing_ros.core.vehicle import VehicleParams, load_vehicle
@@ -89,13 +96,6 @@ def _positive(value: Any) -> str | None:
 
 
 _CORE_DEFAULTS = SupervisorParams()
-#: Node parameter → SupervisorParams field, where the names differ.
-_RENAMED = {
-    "tdoa_tolerance": "tdoa_check.baseline_tolerance",
-    "tdoa_outlier_abs": "tdoa_check.outlier_abs",
-    "tdoa_outlier_sigma": "tdoa_check.outlier_sigma",
-    "tdoa_norm_tolerance": "tdoa_check.norm_tolerance",
-}
 
 
 def _core_default(name: str) -> Any:
@@ -103,7 +103,7 @@ def _core_default(name: str) -> Any:
 
     So the node, the core tests and the robustness campaign share one set of values.
     """
-    field = _RENAMED.get(name, name)
+    field = NODE_PARAMETER_FIELDS.get(name, name)
     if field.startswith("tdoa_check."):
         return getattr(_CORE_DEFAULTS.tdoa_check, field.removeprefix("tdoa_check."))
     return getattr(_CORE_DEFAULTS, field)
@@ -230,13 +230,8 @@ SUPERVISOR_PARAMETERS: tuple[ParamSpec, ...] = (
 
 def supervisor_params(values: Mapping[str, Any]) -> SupervisorParams:
     """The :class:`SupervisorParams` of the node's parameter ``values`` (raises ConfigError)."""
-    flat: dict[str, Any] = {}
-    for spec in SUPERVISOR_PARAMETERS:
-        if spec.name == "between_pings":
-            flat["rotate_between_pings"] = values[spec.name] == "rotate"
-        else:
-            flat[_RENAMED.get(spec.name, spec.name)] = values[spec.name]
-    return SupervisorParams.from_mapping(flat)
+    own = {spec.name: values[spec.name] for spec in SUPERVISOR_PARAMETERS}
+    return SupervisorParams.from_mapping(fields_of_node_parameters(own))
 
 
 #: Every parameter of the node (documented again in config/controller.yaml).
@@ -411,7 +406,7 @@ class HomingControllerNode(Node):
         law.compute(self.array.tdoa_from_direction(e1), v, v, np.zeros(3), np.eye(3))
 
     def _on_parameters(self, changed: Mapping[str, Any]) -> None:
-        if changed.keys() & {"desired_speed", "K1", "k2", "K3", "use_current", "saturate"}:
+        if changed.keys() & SCHEMA["controller"].keys():
             law = self._make_law()
             self.sup.controller = law
             self.sup.gains = law.gains
