@@ -28,6 +28,7 @@ import faulthandler
 import os
 import re
 import sys
+import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -429,6 +430,16 @@ def spin_until_shutdown(executor: rclpy.executors.Executor) -> None:
         executor.spin_once(timeout_sec=0.25)
 
 
+def _shutdown_within(seconds: float) -> bool:
+    """True once the default context has shut down, polling for at most ``seconds`` (steady clock)."""
+    deadline = time.monotonic() + seconds
+    while rclpy.utilities.ok():
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.01)
+    return True
+
+
 def run_node(
     node_factory: Callable[[], Node],
     args: Sequence[str] | None = None,
@@ -475,9 +486,13 @@ def run_node(
         rclpy.logging.get_logger(prog).fatal(f"error: {exc}")
         return 2
     except Exception:
-        # SIGTERM shuts the context down from the signal handler; if that lands while the executor
-        # builds its wait set, rcl reports an invalid context instead of ExternalShutdownException.
-        if rclpy.utilities.ok():
+        # A signal shuts the context down from rclpy's handler, and what the executor raises while
+        # that happens is part of the shutdown: an invalid context while it builds its wait set
+        # (SIGTERM), or RuntimeError "Unable to convert call argument" (SIGINT in EventsExecutor,
+        # seen in CI; most likely the KeyboardInterrupt raised while pybind11 converted a taken
+        # message). ok() stays True for a moment after SIGINT (measured: KeyboardInterrupt comes
+        # first, the shutdown within a second), so wait for it before calling the error a real one.
+        if not _shutdown_within(1.0):
             raise
     finally:
         # Order matters for the EventsExecutor: it aborts the process when it is destroyed while
