@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import json
 
+from auv_homing_ros.commands.sil_files import parse_node_params
 from auv_homing_ros.log.rerun import format_rerun, rerun
 from auv_homing_ros.plots import plot_log, plot_rerun
 from auv_homing_ros.ros.player import add_replay_arguments, replay
@@ -30,6 +31,7 @@ def cmd_rerun(args: argparse.Namespace) -> int:
         convention=args.frame_convention,
         rel_tol=args.rel_tol,
         tdoa_from_arrivals=args.from_arrivals,
+        params=parse_node_params(args.params, {"controller"}).get("controller", {}),
     )
     if args.plot:
         plot_rerun(result, args.plot)
@@ -64,7 +66,7 @@ def _add_controller_options(parser: argparse.ArgumentParser) -> None:
         "--frame-convention",
         choices=["ned_frd", "enu_flu"],
         default=None,
-        help="frames of the logged messages (default: inferred from the AHRS body frame id)",
+        help="frames of the logged messages (default: inferred from the wrench's body frame id)",
     )
 
 
@@ -94,6 +96,15 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         action="store_true",
         help="rebuild the TDOAs from usbl/arrivals with the driver's ping check even when usbl/tdoa is "
         "logged (a log recorded with sil --record-arrivals has no usbl/tdoa: then always)",
+    )
+    rr.add_argument(
+        "--param",
+        dest="params",
+        action="append",
+        default=[],
+        metavar="controller.NAME=VALUE",
+        help="a node-only controller parameter the run had, as given to sil (YAML value), e.g. the "
+        "sensors' mounting: --param controller.dvl_mount_rpy_deg=[0.0,0.0,90.0]",
     )
     rr.add_argument("--plot", metavar="DIR", help="also write rerun_wrench.png into DIR")
     rr.add_argument(

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -25,10 +25,14 @@ import numpy as np
 from auv_homing_ros.core.control import ControlGains, ControlOutput, HomingController
 from auv_homing_ros.core.usbl import UsblArray
 from auv_homing_ros.core.vehicle import VehicleParams
+from auv_homing_ros.errors import ConfigError
+from auv_homing_ros.interfaces import conversions as cv
 from auv_homing_ros.log.streams import LoggedInput, LoggedStreams
-from auv_homing_ros.settings.registry import node_setting
+from auv_homing_ros.settings.param_files import node_values
+from auv_homing_ros.settings.registry import node_settings
 from auv_homing_ros.settings.scenario import load_scenario
 from auv_homing_ros.supervision.feed import CommandTiming, HeldPing
+from auv_homing_ros.supervision.mounting import SensorMounts
 from auv_homing_ros.supervision.ping_check import TdoaChecker, TdoaCheckParams, TdoaFit
 from auv_homing_ros.supervision.supervisor import Supervisor, SupervisorParams
 
@@ -65,15 +69,25 @@ class ControllerSettings:
     """``ahrs_timeout + watchdog_period`` [s]: the node's sim-time watchdog."""
     stall_timeout: float
     """The node's ``stall_timeout`` [s wall] (sim time: no AHRS for this long → stalled, zero wrenches)."""
+    mounts: SensorMounts
+    """The sensors' mountings and frame ids (``*_frame_id``, ``*_mount_rpy_deg``, ``*_lever_arm``)."""
 
 
 def controller_settings(
-    scenario: str | os.PathLike[str], overrides: Sequence[str], geometry: Any
+    scenario: str | os.PathLike[str],
+    overrides: Sequence[str],
+    geometry: Any,
+    params: Mapping[str, Any] | None = None,
+    convention: str = "ned_frd",
 ) -> ControllerSettings:
     """The settings of ``scenario`` with ``overrides``; the logged ``usbl/geometry`` is the array if given.
 
+    ``params`` are the controller's node-only parameters the run had (``control_rate``, the sensors'
+    mountings…; the registry defaults otherwise), in the frames of ``frame_convention`` (default:
+    ``convention``, the log's). The scenario's settings come from the scenario and ``overrides`` only.
+
     Raises:
-        ConfigError: a bad scenario or override.
+        ConfigError: a bad scenario, override or parameter, or a parameter that is a scenario setting.
 
     """
     scn = load_scenario(Path(scenario), overrides=list(overrides))
@@ -82,11 +96,14 @@ def controller_settings(
     else:
         array, source = scn.array, f"scenario {scn.source}"
     supervision = SupervisorParams(scn.settings(*SupervisorParams.GROUPS)).validated()
-
-    def default(name: str) -> float:
-        s = node_setting("controller", name)
-        assert s is not None, name
-        return float(s.default)
+    given = node_values("controller", dict(params or {}), "--param controller")
+    defaults = {s.name: s.default for s in node_settings("controller") if s.has_default}
+    for name in given:
+        s = next(x for x in node_settings("controller") if x.name == name)
+        if s.scenario:
+            raise ConfigError(f"--param controller.{name}: a scenario setting; give it as --set {s.key}=...")
+    values = {**defaults, "frame_convention": convention, **given}
+    frames = cv.Frames.create(values["frame_convention"], body_frame_id=values["body_frame_id"])
 
     return ControllerSettings(
         array=array,
@@ -95,9 +112,10 @@ def controller_settings(
         gains=scn.gains,
         supervision=supervision,
         ping_check=supervision.tdoa_check,
-        control_rate=default("control_rate"),
-        quiet=supervision.ahrs_timeout + default("watchdog_period"),
-        stall_timeout=default("stall_timeout"),
+        control_rate=float(values["control_rate"]),
+        quiet=supervision.ahrs_timeout + float(values["watchdog_period"]),
+        stall_timeout=float(values["stall_timeout"]),
+        mounts=cv.sensor_mounts(values, frames),
     )
 
 
@@ -163,7 +181,7 @@ class Replay:
 
     def __init__(self, settings: ControllerSettings, sim_time: bool) -> None:
         law = HomingController(settings.array.model, settings.vehicle, settings.gains)
-        self.sup = Supervisor(settings.array, law, settings.supervision)
+        self.sup = Supervisor(settings.array, law, settings.supervision, mounts=settings.mounts)
         self.settings = settings
         self.sim_time = sim_time
         self.timing = CommandTiming(settings.supervision.stamp_skew)
@@ -178,20 +196,22 @@ class Replay:
         now = float(self.clock_ns) * 1e-9 if self.sim_time else event.log_ns * 1e-9
         # The receipt time on the stamps' clock: the node's ROS clock, which is its supervisor clock
         # under sim time; without /clock the recorder's receive time stands for both.
-        sup, role, clock = self.sup, event.role, now
-        if role == "tdoa":
+        sup, role, clock, frame = self.sup, event.role, now, event.frame_id
+        if role == "tdoa" and not sup.direction_input:
             ping = None if math.isnan(event.stamp) else event.stamp
             self.timing.hold_ping(HeldPing(self.timing.tdoa_stamp(clock, ping), event.value, now, clock))
+        elif role == "direction" and sup.direction_input:
+            self.timing.hold_ping(HeldPing(event.stamp, (event.value, frame), now, clock))
         elif role in ("dvl_ground", "dvl_water"):
             v, cov = event.value
             (sup.on_dvl_ground if role == "dvl_ground" else sup.on_dvl_water)(
-                event.stamp, v, cov, received=now, clock=clock
+                event.stamp, v, cov, received=now, frame_id=frame, clock=clock
             )
         elif role == "range":
             sup.on_range(event.stamp, event.value, received=now, clock=clock)
         elif role == "ahrs":
             q, omega = event.value
-            sup.on_ahrs(event.stamp, q, omega, received=now, clock=clock)
+            sup.on_ahrs(event.stamp, q, omega, received=now, frame_id=frame, clock=clock)
             self._take_ping()
             if self.timing.ahrs_due(event.stamp, self.settings.control_rate):
                 self._command(event.stamp, now, index)
@@ -204,7 +224,12 @@ class Replay:
     def _take_ping(self) -> None:
         """Hand the held ping to the supervisor, as the node's ``_take_ping``."""
         ping = self.timing.take_ping()
-        if ping is not None:
+        if ping is None:
+            return
+        if self.sup.direction_input:
+            d, frame = ping.value
+            self.sup.on_direction(ping.stamp, d, received=ping.received, frame_id=frame, clock=ping.clock)
+        else:
             self.sup.on_tdoa(ping.stamp, ping.value, received=ping.received, clock=ping.clock)
 
     def _command(self, stamp: float, now: float, index: int) -> None:
@@ -215,7 +240,7 @@ class Replay:
 
 
 def events_of(streams: LoggedStreams) -> list[Event]:
-    """The controller's inputs (TDOAs, not arrivals) and the clock, in the order they were sent."""
+    """The controller's inputs (TDOAs or directions, not arrivals) and the clock, in the order sent."""
     events: list[tuple[int, int, Event]] = [
         (i.publish_ns, n, i) for n, i in enumerate(streams.inputs) if i.role != "arrivals"
     ]

@@ -15,7 +15,10 @@ node saw:
 - time: with ``/clock`` in the log, the supervisor time of a message is the last ``/clock`` sent
   before it (the controller's sim time); otherwise the recorder's receive time (``log_time``);
 - a log without ``usbl/tdoa`` has its TDOAs rebuilt from ``usbl/arrivals`` by the driver's ping
-  check (the accepted fit's Δ_eq, which is what the driver publishes).
+  check (the accepted fit's Δ_eq, which is what the driver publishes); with
+  ``usbl.direction_source: direction`` the pings are the logged ``usbl/direction`` fixes;
+- the controller's node-only parameters (the sensors' frame ids and mountings, ``control_rate``…)
+  are the registry defaults unless given (``params``), as the run had them.
 
 Not replayable (the re-run's array is the scenario's or the first logged ``usbl/geometry``): a
 ``usbl/geometry`` that changes during the run (the node's ``safe`` until it matches again), and the
@@ -34,7 +37,7 @@ import copy
 import math
 import os
 from collections import defaultdict, deque
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -42,7 +45,7 @@ from typing import Any
 import numpy as np
 
 from auv_homing_ros.errors import LogFileError
-from auv_homing_ros.interfaces.topics import CONTROLLER_WRENCH, USBL_ARRIVALS, USBL_TDOA
+from auv_homing_ros.interfaces.topics import CONTROLLER_WRENCH, USBL_ARRIVALS, USBL_DIRECTION, USBL_TDOA
 from auv_homing_ros.log.reader import LogReader
 from auv_homing_ros.log.replay import (
     ControllerSettings,
@@ -97,7 +100,8 @@ class RerunResult:
     Attributes:
         log: the file. topics: role → topic. convention: frames used to read the messages.
         array_source: where the USBL geometry came from. overrides: the ``--set`` values applied.
-        tdoa_source: ``usbl/tdoa``, or ``usbl/arrivals`` (rebuilt by the ping check).
+        tdoa_source: the pings: ``usbl/tdoa``, ``usbl/arrivals`` (rebuilt by the ping check) or
+            ``usbl/direction`` (``usbl.direction_source: direction``).
         clock: ``/clock`` (sim time) or ``receive time``.
         t_s: (K,) times of the paired wrenches, s from the log start. logged, recomputed: (K, 3).
         z2, z3, V1, V3: the law's error variables of the re-run commands (NaN for a zero command).
@@ -210,6 +214,7 @@ def rerun(
     convention: str | None = None,
     rel_tol: float = 1e-6,
     tdoa_from_arrivals: bool = False,
+    params: Mapping[str, Any] | None = None,
 ) -> RerunResult:
     """Re-run the controller on a log and compare with the logged wrench (see the module docstring).
 
@@ -221,6 +226,8 @@ def rerun(
         convention: ``ned_frd`` or ``enu_flu`` frames of the messages (None: infer).
         rel_tol: relative difference above which the commands count as diverged.
         tdoa_from_arrivals: rebuild the TDOAs from ``usbl/arrivals`` even when ``usbl/tdoa`` is logged.
+        params: the controller's node-only parameters of the run (``sil --param controller.NAME``):
+            the sensors' mountings, ``control_rate``…; the registry defaults otherwise.
 
     Raises:
         LogFileError: unreadable log, missing topics, or no wrench to compare.
@@ -236,7 +243,9 @@ def rerun(
                 )
             topics.pop(USBL_TDOA.name, None)
         streams = read_streams(reader, topics, convention)
-    return rerun_streams(Path(path), topics, streams, scenario=scenario, overrides=overrides, rel_tol=rel_tol)
+    return rerun_streams(
+        Path(path), topics, streams, scenario=scenario, overrides=overrides, rel_tol=rel_tol, params=params
+    )
 
 
 def _differs(logged: np.ndarray, recomputed: np.ndarray, scale: np.ndarray, rel_tol: float) -> bool:
@@ -252,10 +261,22 @@ def rerun_streams(
     scenario: str | os.PathLike[str] = "paper_section6",
     overrides: Sequence[str] = (),
     rel_tol: float = 1e-6,
+    params: Mapping[str, Any] | None = None,
 ) -> RerunResult:
     """Re-run on streams already read with :func:`read_streams` (see :func:`rerun`)."""
-    settings = controller_settings(scenario, overrides, streams.geometry)
-    rebuilt = rebuild_tdoa(streams, settings.ping_check, settings.array)
+    settings = controller_settings(scenario, overrides, streams.geometry, params, streams.convention)
+    direction = settings.supervision.direction_source == "direction"
+    if direction and not streams.has("direction"):
+        raise LogFileError(
+            f"{path}: the settings take pings from {USBL_DIRECTION.name} (usbl.direction_source), "
+            "which the log does not have"
+        )
+    rebuilt = 0 if direction else rebuild_tdoa(streams, settings.ping_check, settings.array)
+    if not direction and not streams.has("tdoa"):
+        raise LogFileError(
+            f"{path}: the settings take pings from {USBL_TDOA.name}, which the log does not have (nor "
+            f"{USBL_ARRIVALS.name}); a log of usbl/direction needs --set usbl.direction_source=direction"
+        )
     sim_time = bool(streams.clock)
     events = events_of(streams)
     replay = Replay(settings, sim_time)
@@ -304,7 +325,13 @@ def rerun_streams(
         V3=np.array([o.V3 if o is not None else nan for o in outs], dtype=float),
         skipped=skipped,
         rel_tol=rel_tol,
-        tdoa_source=f"{USBL_ARRIVALS.name} ({rebuilt} rebuilt)" if rebuilt else USBL_TDOA.name,
+        tdoa_source=(
+            USBL_DIRECTION.name
+            if direction
+            else f"{USBL_ARRIVALS.name} ({rebuilt} rebuilt)"
+            if rebuilt
+            else USBL_TDOA.name
+        ),
         clock="/clock (sim time)" if sim_time else "receive time (log_time)",
         extra=len(replay.commands) - len(pairs),
         stalled=stalled,
@@ -417,7 +444,7 @@ def format_rerun(result: RerunResult) -> str:
         f"Compared:    {result.t_s.shape[0]} wrenches ({result.skipped} logged without a re-run command, "
         f"{result.extra} re-run commands without a logged wrench; not replayable: {result.stalled} zero "
         f"wrenches of the stall watchdog, {result.exit_zero} of the exit)",
-        f"Inputs:      TDOA from {result.tdoa_source}; supervisor clock {result.clock}",
+        f"Inputs:      pings from {result.tdoa_source}; supervisor clock {result.clock}",
         f"Frames:      {result.convention}; array from {result.array_source}",
         f"Overrides:   {' '.join(result.overrides) or 'none'}",
         f"{'axis':<6} {'max |diff|':>12} {'RMS diff':>12} {'max rel':>10} {'at [s]':>9}  "

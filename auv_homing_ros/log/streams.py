@@ -21,6 +21,7 @@ from auv_homing_ros.interfaces.topics import (
     DVL_WATER_VELOCITY,
     SIM_GROUND_TRUTH,
     USBL_ARRIVALS,
+    USBL_DIRECTION,
     USBL_GEOMETRY,
     USBL_RANGE,
     USBL_TDOA,
@@ -30,6 +31,7 @@ from auv_homing_ros.log.reader import LogReader, RawMessage
 
 __all__ = [
     "OPTIONAL_ROLES",
+    "PING_ROLES",
     "REQUIRED_ROLES",
     "LoggedInput",
     "LoggedStreams",
@@ -38,14 +40,26 @@ __all__ = [
     "read_streams",
 ]
 
-#: Roles the re-run needs (relative topic names); ``usbl/tdoa`` may be replaced by ``usbl/arrivals``.
+#: Roles the re-run needs (relative topic names); ``usbl/tdoa`` may be replaced by ``usbl/arrivals``
+#: or ``usbl/direction`` (the ping sources, :data:`PING_ROLES`).
 REQUIRED_ROLES = tuple(
     t.name for t in (USBL_TDOA, DVL_VELOCITY, DVL_WATER_VELOCITY, AHRS_IMU, CONTROLLER_WRENCH)
 )
 #: Roles used when present.
 OPTIONAL_ROLES = tuple(
-    t.name for t in (USBL_ARRIVALS, USBL_RANGE, USBL_GEOMETRY, CONTROLLER_STATE, SIM_GROUND_TRUTH, CLOCK)
+    t.name
+    for t in (
+        USBL_ARRIVALS,
+        USBL_DIRECTION,
+        USBL_RANGE,
+        USBL_GEOMETRY,
+        CONTROLLER_STATE,
+        SIM_GROUND_TRUTH,
+        CLOCK,
+    )
 )
+#: Any one of these is a ping source the re-run can use.
+PING_ROLES = (USBL_TDOA.name, USBL_ARRIVALS.name, USBL_DIRECTION.name)
 #: The controller's inputs: role → the name the re-run gives them.
 INPUT_NAMES = {
     USBL_TDOA.name: "tdoa",
@@ -54,6 +68,7 @@ INPUT_NAMES = {
     DVL_WATER_VELOCITY.name: "dvl_water",
     AHRS_IMU.name: "ahrs",
     USBL_RANGE.name: "range",
+    USBL_DIRECTION.name: "direction",
 }
 
 
@@ -61,8 +76,8 @@ def find_topics(reader: LogReader, roles: Iterable[str] = REQUIRED_ROLES + OPTIO
     """Map each role (``usbl/tdoa``…) to the log's topic for it (any namespace).
 
     Raises:
-        LogFileError: a required role is missing (``usbl/tdoa`` only when ``usbl/arrivals`` is missing
-            too), or a role appears in several namespaces.
+        LogFileError: a required role is missing (``usbl/tdoa`` only when ``usbl/arrivals`` and
+            ``usbl/direction`` are missing too), or a role appears in several namespaces.
 
     """
     found: dict[str, list[str]] = {}
@@ -78,9 +93,13 @@ def find_topics(reader: LogReader, roles: Iterable[str] = REQUIRED_ROLES + OPTIO
         if topics:
             out[role] = topics[0]
     for role in REQUIRED_ROLES:
-        if role in out or (role == USBL_TDOA.name and USBL_ARRIVALS.name in out):
+        if role in out or (role == USBL_TDOA.name and out.keys() & set(PING_ROLES)):
             continue
-        extra = f" (nor {USBL_ARRIVALS.name} to rebuild it from)" if role == USBL_TDOA.name else ""
+        extra = (
+            f" (nor {USBL_ARRIVALS.name} to rebuild it from, nor {USBL_DIRECTION.name})"
+            if role == USBL_TDOA.name
+            else ""
+        )
         raise LogFileError(
             f"{reader.path} has no {role} topic{extra}; a re-run needs {', '.join(REQUIRED_ROLES)}"
         )
@@ -98,12 +117,13 @@ def infer_convention(body_frame_id: str) -> str:
 class LoggedInput(NamedTuple):
     """One message the controller takes, as logged: what it is, when it was sent, what it holds.
 
-    ``role`` is ``tdoa``, ``arrivals``, ``dvl_ground``, ``dvl_water``, ``ahrs`` or ``range``;
+    ``role`` is ``tdoa``, ``arrivals``, ``direction``, ``dvl_ground``, ``dvl_water``, ``ahrs`` or ``range``;
     ``publish_ns`` the sender's source timestamp (the order the controller received them in, since
     senders on one machine share the system clock); ``stamp`` the header stamp [s], for ``tdoa`` and
     ``arrivals`` the ping stamp of ``layout.data_offset`` (NaN without one). ``value``: Δ (M,) or
-    arrivals (N,) [s]; ``(v (3,) FRD [m/s], covariance 3×3)``; ``(q (4,) FRD→NED, ω (3,) FRD
-    [rad/s])``; range [m].
+    arrivals (N,) [s]; a unit direction (3,) in the axes of ``frame_id``; ``(v (3,) FRD [m/s],
+    covariance 3×3)``; ``(q (4,) FRD→NED, ω (3,) FRD [rad/s])``; range [m]. ``frame_id``: the header's
+    (``None`` for the inputs the controller does not check by frame: Δ, arrivals, range).
     """
 
     role: str
@@ -111,6 +131,7 @@ class LoggedInput(NamedTuple):
     publish_ns: int
     stamp: float
     value: Any
+    frame_id: str | None = None
 
 
 @dataclass
@@ -160,13 +181,17 @@ def _read_one(streams: LoggedStreams, role: str, raw: RawMessage, msg: Any, conv
             streams.tdoa.append((t, value))
     elif role in (DVL_VELOCITY.name, DVL_WATER_VELOCITY.name):
         s = cv.parse_twist(msg, conv)
-        streams.inputs.append(LoggedInput(str(name), t, pub, s.stamp, (s.linear, s.covariance[:3, :3])))
+        twist = (s.linear, s.covariance[:3, :3])
+        streams.inputs.append(LoggedInput(str(name), t, pub, s.stamp, twist, s.frame_id))
         if s.linear_valid:
             (streams.velocity if role == DVL_VELOCITY.name else streams.water_velocity).append((t, s.linear))
     elif role == AHRS_IMU.name:
         imu = cv.parse_imu(msg, conv)
-        streams.inputs.append(LoggedInput("ahrs", t, pub, imu.stamp, (imu.q, imu.omega)))
+        streams.inputs.append(LoggedInput("ahrs", t, pub, imu.stamp, (imu.q, imu.omega), imu.frame_id))
         streams.imu.append((t, (imu.q, imu.omega)))
+    elif role == USBL_DIRECTION.name:
+        d = cv.parse_direction_sample(msg, conv)
+        streams.inputs.append(LoggedInput("direction", t, pub, d.stamp, d.d, d.frame_id))
     elif role == USBL_RANGE.name:
         stamp, range_m = cv.parse_range(msg)
         streams.inputs.append(LoggedInput("range", t, pub, stamp, range_m))
@@ -189,7 +214,8 @@ def read_streams(reader: LogReader, topics: dict[str, str], convention: str | No
     Args:
         reader: the open log.
         topics: role → topic, from :func:`find_topics`.
-        convention: ``ned_frd`` or ``enu_flu``; None infers it from the IMU's body frame id.
+        convention: ``ned_frd`` or ``enu_flu``; None infers it from the body frame id of the logged
+            wrench (the AHRS may be in a frame of its own: ``ahrs_frame_id``).
 
     Raises:
         LogFileError: a message cannot be read as its topic's layout says.
@@ -200,9 +226,9 @@ def read_streams(reader: LogReader, topics: dict[str, str], convention: str | No
     role_of = {topic: role for role, topic in topics.items()}
     stats = reader.summary.statistics
     if convention is None:
-        imu_topic = topics[AHRS_IMU.name]
-        first = next(iter(reader.iter_raw([imu_topic])), None)
-        frame_id = deserialize_message(first.data, classes[imu_topic]).header.frame_id if first else ""
+        body_topic = topics[CONTROLLER_WRENCH.name]
+        first = next(iter(reader.iter_raw([body_topic])), None)
+        frame_id = deserialize_message(first.data, classes[body_topic]).header.frame_id if first else ""
         convention = infer_convention(frame_id)
     try:
         conv = cv.FrameConvention(convention)

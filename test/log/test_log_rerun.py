@@ -108,3 +108,40 @@ def test_rerun_bad_override_is_one_line(
     assert cli(["rerun", str(path), "--set", "controller.k2=-1"]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("auv-homing: error:") and "\n" not in err
+
+
+def test_rerun_takes_the_runs_node_parameters(
+    sil_log: tuple[Path, list[dict]], capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A declared mounting changes what the re-run feeds the law (the logged DVL is in the body frame,
+    so rotating it by 90° about z changes every command after the first DVL sample)."""
+    path, _ = sil_log
+    rotated = rerun(path, params={"dvl_mount_rpy_deg": [0.0, 0.0, 90.0]}, rel_tol=1e-9)
+    assert any(axis.first_divergence_s is not None for axis in rotated.axes)
+    code = cli(["rerun", str(path), "--json", "--param", "controller.dvl_mount_rpy_deg=[0.0,0.0,90.0]"])
+    assert code == 0
+    report = json.loads(capsys.readouterr().out)
+    assert max(a["max_abs"] for a in report["axes"].values()) > 0
+
+
+@pytest.mark.parametrize(
+    ("item", "expected"),
+    [
+        ("controller.k2=0.1", "--set controller.k2"),  # a scenario setting: given with --set
+        ("controller.no_such=1", "has no parameter 'no_such'"),
+        ("simulator.rate=2.0", "no node 'simulator'"),
+    ],
+)
+def test_rerun_refuses_a_parameter_it_cannot_use(
+    sil_log: tuple[Path, list[dict]], capsys: pytest.CaptureFixture[str], item: str, expected: str
+) -> None:
+    path, _ = sil_log
+    assert cli(["rerun", str(path), "--param", item]) == 2
+    err = capsys.readouterr().err.strip()
+    assert expected in err and "\n" not in err, err
+
+
+def test_rerun_of_the_direction_source_needs_its_messages(sil_log: tuple[Path, list[dict]]) -> None:
+    path, _ = sil_log
+    with pytest.raises(LogFileError, match="usbl/direction"):
+        rerun(path, overrides=["usbl.direction_source=direction"])

@@ -13,6 +13,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 from ros_processes import ProcessLauncher
 from rosbags.highlevel import AnyReader
 from std_msgs.msg import String
+from test_ros_sil_inputs import COMMERCIAL_USBL, MOUNTING
 
 from auv_homing_ros.core.control import HomingController
 from auv_homing_ros.interfaces import conversions as conv
@@ -57,6 +58,17 @@ def pipelined_arrivals_log(
     path = tmp_path_factory.mktemp("sil_logs") / "pipelined_arrivals.mcap"
     summary = _record(module_launcher, path, "--pipeline", "--record-arrivals")
     assert summary["pipeline"] is True
+    return path
+
+
+@pytest.fixture(scope="module")
+def direction_mounted_log(module_launcher: ProcessLauncher, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """Pings from a commercial USBL's fixes (``usbl/direction``), a DVL and an AHRS in frames of their
+    own, mounted rotated (and the DVL aft), declared to both nodes."""
+    path = tmp_path_factory.mktemp("sil_logs") / "direction_mounted.mcap"
+    sets = [a for s in COMMERCIAL_USBL for a in ("--set", s)]
+    params = [f"--param={node}.{k}={v}" for node in ("simulator", "controller") for k, v in MOUNTING.items()]
+    _record(module_launcher, path, *sets, *params)
     return path
 
 
@@ -150,6 +162,21 @@ def test_rerun_reproduces_a_pipelined_sil_run_recorded_with_arrivals(pipelined_a
     result = rerun(pipelined_arrivals_log, overrides=[SETTINGS[1]], rel_tol=1e-9)
     assert result.tdoa_source == f"{topics.USBL_ARRIVALS.name} (2001 rebuilt)"
     _assert_identity(result, pipelined_arrivals_log)
+
+
+def test_rerun_reproduces_a_sil_run_of_the_direction_source_with_mounted_sensors(
+    direction_mounted_log: Path,
+) -> None:
+    """The re-run takes the run's settings: the scenario's (``--set``) and the controller's node-only
+    parameters (the mounting, as ``sil --param controller.*`` gave them); without the mounting the
+    frame check refuses the DVL and AHRS samples and the commands differ."""
+    overrides = [SETTINGS[1], *COMMERCIAL_USBL]
+    mounting = {k: json.loads(v) if v.startswith("[") else v for k, v in MOUNTING.items()}
+    result = rerun(direction_mounted_log, overrides=overrides, params=mounting, rel_tol=1e-9)
+    assert result.tdoa_source == topics.USBL_DIRECTION.name
+    _assert_identity(result, direction_mounted_log)
+    undeclared = rerun(direction_mounted_log, overrides=overrides, rel_tol=1e-9)
+    assert undeclared.explanation and any(a.first_divergence_s is not None for a in undeclared.axes)
 
 
 def test_sil_feeds_the_law_what_the_supervised_core_loop_does(lockstep_log: Path) -> None:
