@@ -1,6 +1,6 @@
 """The benchmark suite: measure every figure and write ``BENCHMARKS.md`` (what ``make bench`` runs).
 
-Usage: python benchmarks/run_suite.py [--quick] [--json] [--out FILE]
+Usage: python benchmarks/run_suite.py [--quick] [--scripts NAME ...] [--json] [--out FILE]
 """
 
 from __future__ import annotations
@@ -10,6 +10,7 @@ import json
 import sys
 from pathlib import Path
 
+from suite.external import select_scripts
 from suite.report import render_markdown
 from suite.suite import run_suite
 
@@ -28,11 +29,22 @@ def main(argv: list[str] | None = None) -> int:
         help="about a minute: fewer repeats, short horizons, a small campaign extrapolated, no ROS scripts",
     )
     parser.add_argument(
+        "--scripts",
+        nargs="+",
+        metavar="NAME",
+        help="run only these benchmarks/ scripts (e.g. bench_hostile); the others are reported as not "
+        "selected. The suite's own figures are always measured",
+    )
+    parser.add_argument(
         "--out", metavar="FILE", help="where to write (default: BENCHMARKS.md at the repo root)"
     )
     args = parser.parse_args(argv)
     out = Path(args.out) if args.out else ROOT / "BENCHMARKS.md"
-    res = run_suite(ROOT, quick=args.quick)
+    try:
+        scripts = select_scripts(args.scripts)
+    except ValueError as exc:
+        parser.error(str(exc))
+    res = run_suite(ROOT, quick=args.quick, scripts=scripts)
     out.write_text(render_markdown(res))
     if args.json:
         print(json.dumps(json_safe(res | {"written": str(out)})))

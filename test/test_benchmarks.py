@@ -125,3 +125,25 @@ def test_report_tables_keep_a_pipe_inside_its_cell() -> None:
     header, rule, row, end = _table(["figure", "value"], [["|a - b|", "0.5"]])
     assert (header, rule, end) == ("| figure | value |", "|---|---|", "")
     assert row == "| \\|a - b\\| | 0.5 |"
+
+
+def test_every_benchmark_script_is_in_the_suite() -> None:
+    from suite.external import EXTERNAL_SCRIPTS
+
+    scripts = {f"benchmarks/{p.name}" for p in (ROOT / "benchmarks").glob("bench_*.py")}
+    assert scripts == set(EXTERNAL_SCRIPTS)
+
+
+def test_a_signal_cycle_is_clean_only_when_gone_in_time_with_a_stop_status() -> None:
+    bench = _script("bench_signals")
+    sigint, sigterm = 2, 15
+    assert bench.clean(0, 0.4, False, [], sigint)
+    assert bench.clean(-sigint, 0.1, False, [], sigint)  # landed before start-up: the default action
+    assert bench.clean(128 + sigterm, 0.1, False, [], sigterm)
+    assert not bench.clean(1, 0.4, False, [], sigint)  # an error exit
+    assert not bench.clean(-11, 0.4, False, [], sigint)  # SIGSEGV
+    assert not bench.clean(-sigterm, 0.4, False, [], sigint)  # another signal's status
+    assert not bench.clean(0, None, False, [], sigint)  # still running at the limit (killed)
+    assert not bench.clean(0, bench.EXIT_LIMIT_S + 0.1, False, [], sigint)
+    assert not bench.clean(0, 0.4, True, [], sigint)  # exited by itself before the signal
+    assert not bench.clean(0, 0.4, False, ["Traceback (most recent call last)"], sigint)

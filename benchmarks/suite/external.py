@@ -10,7 +10,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-__all__ = ["EXTERNAL_SCRIPTS", "EXTERNAL_TIMEOUTS_S", "parse_bench_output", "run_external"]
+__all__ = ["EXTERNAL_SCRIPTS", "EXTERNAL_TIMEOUTS_S", "parse_bench_output", "run_external", "select_scripts"]
 
 #: Script (relative to the repository root) → what it measures.
 EXTERNAL_SCRIPTS = {
@@ -35,9 +35,13 @@ EXTERNAL_SCRIPTS = {
     "sustained ping rate",
     "benchmarks/bench_inputs.py": "direction inputs: latency compensation on against off (commercial USBL, "
     "1 deg, 1 Hz, 0.3 s); 200-start Monte Carlo of the TDOA source against the direction source",
+    "benchmarks/bench_signals.py": "stop requests: 200 start, run 0.1-3 s, SIGINT cycles and 200 with "
+    "SIGTERM for each of the five nodes: gone within 10 s with status 0 (or the signal's before start-up), "
+    "no traceback or crash; the default executor against EventsExecutor",
 }
-#: Scripts that need more than run_external's default time (400 supervised runs and two SIL runs).
-EXTERNAL_TIMEOUTS_S = {"benchmarks/bench_inputs.py": 7200.0}
+#: Scripts that need more than run_external's default time (400 supervised runs and two SIL runs;
+#: 3,600 node starts).
+EXTERNAL_TIMEOUTS_S = {"benchmarks/bench_inputs.py": 7200.0, "benchmarks/bench_signals.py": 7200.0}
 
 
 def parse_bench_output(stdout: str) -> list[dict[str, Any]] | None:
@@ -59,10 +63,34 @@ def parse_bench_output(stdout: str) -> list[dict[str, Any]] | None:
     return None
 
 
-def run_external(root: Path, quick: bool, timeout_s: float = 1200.0) -> dict[str, Any]:
+def select_scripts(names: list[str] | None) -> set[str] | None:
+    """The :data:`EXTERNAL_SCRIPTS` keys named by ``names`` (``bench_ros`` or ``bench_ros.py``); None: all.
+
+    Raises:
+        ValueError: a name that is not a script of the suite (the message lists them).
+
+    """
+    if names is None:
+        return None
+    by_name = {Path(rel).stem: rel for rel in EXTERNAL_SCRIPTS}
+    unknown = [n for n in names if Path(n).stem not in by_name]
+    if unknown:
+        raise ValueError(f"no benchmark script {', '.join(unknown)} (scripts: {', '.join(by_name)})")
+    return {by_name[Path(n).stem] for n in names}
+
+
+def run_external(
+    root: Path,
+    quick: bool,
+    timeout_s: float = 1200.0,
+    only: set[str] | None = None,
+    log: Any = None,
+) -> dict[str, Any]:
     """Run each script of :data:`EXTERNAL_SCRIPTS` under ``root``; status, figures or raw output.
 
     A script reports its figures on a last ``BENCH_JSON {...}`` line (see :func:`parse_bench_output`).
+    ``only``: the scripts to run (the others are reported as not selected); ``log`` gets a line as
+    each script starts and ends.
     """
     out: dict[str, Any] = {}
     for rel, what in EXTERNAL_SCRIPTS.items():
@@ -72,12 +100,16 @@ def run_external(root: Path, quick: bool, timeout_s: float = 1200.0) -> dict[str
             entry["status"] = "not measured (script missing)"
         elif quick:
             entry["status"] = "not measured (--quick; `make bench` runs it)"
+        elif only is not None and rel not in only:
+            entry["status"] = "not measured (not selected: this run's `--scripts` left it out)"
         else:
             env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID="63")
             env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(root / "config" / "dds" / "loopback_profile.xml")
             env.pop("ROS_LOCALHOST_ONLY", None)
             env.setdefault("AMENT_PREFIX_PATH", sys.prefix)
             limit = EXTERNAL_TIMEOUTS_S.get(rel, timeout_s)
+            if log is not None:
+                log(f"bench:   {rel} ...")
             t0 = time.perf_counter()
             try:
                 proc = subprocess.run(
@@ -94,6 +126,8 @@ def run_external(root: Path, quick: bool, timeout_s: float = 1200.0) -> dict[str
                 out[rel] = entry
                 continue
             entry["wall_s"] = time.perf_counter() - t0
+            if log is not None:
+                log(f"bench:   {rel} exit {proc.returncode} in {entry['wall_s']:.0f} s")
             figures = parse_bench_output(proc.stdout)
             if proc.returncode != 0:
                 entry["status"] = f"failed (exit {proc.returncode})"

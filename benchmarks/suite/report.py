@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 __all__ = ["render_markdown"]
@@ -64,6 +65,14 @@ def render_markdown(res: dict[str, Any]) -> str:
         lines += [
             "**Quick mode**: fewer repeats, short horizons, and the campaign figure extrapolated from a "
             "smaller campaign (labelled). The ROS scripts are not run. Run `make bench` for the full suite.",
+            "",
+        ]
+    selected = res.get("scripts_selected")
+    if selected is not None:
+        lines += [
+            "**Selected scripts** (`run_suite.py --scripts`): the suite's own figures and "
+            + ", ".join(f"`{Path(s).name}`" for s in selected)
+            + "; the other scripts were not run (marked below). Run `make bench` for every script.",
             "",
         ]
     lines += ["## Machine", ""]

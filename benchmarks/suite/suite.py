@@ -57,16 +57,22 @@ BATCH_SIZES = (1, 10, 100, 1000)
 CAMPAIGN_TARGET_RUNS = 1000
 
 
-def run_suite(root: Path, quick: bool, log: Callable[[str], None] | None = None) -> dict[str, Any]:
-    """Measure everything; ``log`` gets one line per stage (stderr by default)."""
+def run_suite(
+    root: Path, quick: bool, log: Callable[[str], None] | None = None, scripts: set[str] | None = None
+) -> dict[str, Any]:
+    """Measure everything; ``log`` gets one line per stage (stderr by default).
+
+    ``scripts``: the ``benchmarks/`` scripts to run (None: all); the suite's own stages always run.
+    """
     say = log or (lambda msg: print(msg, file=sys.stderr, flush=True))
     plan = Plan.quick() if quick else Plan.full()
     t_start = time.perf_counter()
     res: dict[str, Any] = {
         "date_utc": datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC"),
-        "mode": "quick" if quick else "full",
+        "mode": "quick" if quick else ("full" if scripts is None else "full, selected scripts"),
         "plan": plan.__dict__,
         "machine": describe_machine(root),
+        "scripts_selected": None if scripts is None else sorted(scripts),
     }
     workers = max(1, min(os.cpu_count() or 1, 2 if quick else (os.cpu_count() or 1)))
     stages: list[tuple[str, Callable[[], Any]]] = [
@@ -82,7 +88,7 @@ def run_suite(root: Path, quick: bool, log: Callable[[str], None] | None = None)
         ("batch_scaling", lambda: batch_scaling(BATCH_SIZES, plan.scaling_horizon_s, plan.scaling_repeats)),
         ("campaign", lambda: campaign_figures(plan.campaign_runs, workers, CAMPAIGN_TARGET_RUNS)),
         ("quality", homing_quality),
-        ("external", lambda: run_external(root, quick=not plan.run_external)),
+        ("external", lambda: run_external(root, quick=not plan.run_external, only=scripts, log=say)),
     ]
     for name, fn in stages:
         say(f"bench: {name} ...")
