@@ -144,8 +144,10 @@ class Rig:
         self.udp = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.udp.bind(("127.0.0.1", 0))
         self.ahrs_offset = self.dvl_offset = 0.0
-        d = np.array([0.8, 0.36, 0.48]) / np.linalg.norm([0.8, 0.36, 0.48])
-        self.ping_line = self._line(1.0, d)
+        self.direction = np.array([0.8, 0.36, 0.48]) / np.linalg.norm([0.8, 0.36, 0.48])
+        # For the driver's rate figures (the stamp does not matter there); the rig's own pings are
+        # stamped when sent, on the clock of the AHRS and DVL (the controller's max_fix_age).
+        self.ping_line = self._line(1.0, self.direction)
         self._k = 0
         self._next = self._next_ping = time.monotonic()
         self.pings_sent = 0  # the rig's own UDP pings (one a second)
@@ -216,7 +218,7 @@ class Rig:
                 self.pub[name].publish(c.build_twist(v, t + self.dvl_offset + dvl_extra, self.frames))
         if time.monotonic() >= self._next_ping and self.reports.get("usbl_driver: pings") is not None:
             self._next_ping = time.monotonic() + 1.0  # on wall time: skipped steps do not stretch it
-            self.send_udp(self.ping_line)
+            self.send_udp(self._line(t, self.direction))
             self.pings_sent += 1
         t_ahrs = t + self.ahrs_offset + ahrs_extra
         msg = c.build_imu(np.array([1.0, 0.0, 0.0, 0.0]), np.zeros(3), t_ahrs, self.frames)

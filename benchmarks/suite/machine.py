@@ -32,18 +32,25 @@ def _mem_total_gib() -> float | None:
     return None
 
 
-def _git_commit(root: Path) -> str:
+def _git(root: Path, *args: str) -> subprocess.CompletedProcess[str] | None:
     try:
-        out = subprocess.run(
-            ["git", "-C", str(root), "rev-parse", "--short", "HEAD"],
-            capture_output=True,
-            text=True,
-            timeout=5,
-            check=False,
+        return subprocess.run(
+            ["git", "-C", str(root), *args], capture_output=True, text=True, timeout=5, check=False
         )
     except (OSError, subprocess.SubprocessError):
+        return None
+
+
+def _git_commit(root: Path) -> str:
+    """The short commit of ``root``, marked when tracked files differ from it (what was measured)."""
+    out = _git(root, "rev-parse", "--short", "HEAD")
+    if out is None:
         return "unknown"
-    return out.stdout.strip() if out.returncode == 0 else "none (no commit yet)"
+    if out.returncode != 0:
+        return "none (no commit yet)"
+    status = _git(root, "status", "--porcelain", "--untracked-files=no")
+    dirty = status is not None and bool(status.stdout.strip())
+    return out.stdout.strip() + (" with uncommitted changes" if dirty else "")
 
 
 def describe_machine(root: Path) -> dict[str, Any]:
