@@ -178,6 +178,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--nodes", nargs="+", choices=NODES, default=list(NODES))
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
+    # A process started in the background inherits SIGINT ignored, and so would every node it starts:
+    # a SIGINT before the node's own handler would then be lost. Start them with the default.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="bench_signals_") as tmp:

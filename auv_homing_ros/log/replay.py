@@ -29,7 +29,7 @@ from auv_homing_ros.errors import ConfigError
 from auv_homing_ros.interfaces import conversions as cv
 from auv_homing_ros.log.streams import LoggedInput, LoggedStreams
 from auv_homing_ros.settings.param_files import node_values
-from auv_homing_ros.settings.registry import node_settings
+from auv_homing_ros.settings.registry import node_setting, node_settings
 from auv_homing_ros.settings.scenario import load_scenario
 from auv_homing_ros.supervision.feed import CommandTiming, HeldPing
 from auv_homing_ros.supervision.mounting import SensorMounts
@@ -99,8 +99,8 @@ def controller_settings(
     given = node_values("controller", dict(params or {}), "--param controller")
     defaults = {s.name: s.default for s in node_settings("controller") if s.has_default}
     for name in given:
-        s = next(x for x in node_settings("controller") if x.name == name)
-        if s.scenario:
+        s = node_setting("controller", name)
+        if s is not None and s.scenario:
             raise ConfigError(f"--param controller.{name}: a scenario setting; give it as --set {s.key}=...")
     values = {**defaults, "frame_convention": convention, **given}
     frames = cv.Frames.create(values["frame_convention"], body_frame_id=values["body_frame_id"])
