@@ -208,7 +208,7 @@ def finite_vector(x: Any, n: int) -> np.ndarray | None:
         a = np.asarray(x, dtype=float).reshape(-1)
     except (TypeError, ValueError, OverflowError):
         return None
-    if a.shape != (n,) or not np.all(np.isfinite(a)):
+    if a.shape != (n,) or not np.isfinite(a).all():
         return None
     return a
 

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import NamedTuple
 
 import numpy as np
@@ -54,12 +55,12 @@ class Mount:
         R = rot_from_rpy(float(roll), float(pitch), float(yaw))
         return cls(frame_id, R, np.asarray(lever_arm, dtype=float).copy())
 
-    @property
+    @cached_property
     def q(self) -> np.ndarray:
         """The mounting rotation as a unit quaternion ``[w, x, y, z]``."""
         return quat_from_rot(np.ascontiguousarray(self.R))
 
-    @property
+    @cached_property
     def is_identity(self) -> bool:
         """No rotation and no lever arm (the body frame at the centre of mass)."""
         return bool(np.array_equal(self.R, np.eye(3)) and not np.any(self.r))

@@ -590,7 +590,7 @@ class Supervisor:
             return
         assert self.v is not None and self.v_r is not None and self.R is not None
         meas = self.R @ (self.v - self.v_r)
-        if not np.all(np.isfinite(meas)):  # pragma: no cover - inputs are bounded by validation
+        if not np.isfinite(meas).all():  # pragma: no cover - inputs are bounded by validation
             return
         if self.current_I is None or self._current_updated is None:
             self.current_I = meas
@@ -743,7 +743,7 @@ class Supervisor:
         except (ValueError, TypeError, ArithmeticError) as exc:  # pragma: no cover - defensive
             self.nonfinite_commands += 1
             return self._finish(now, SAFE, f"the law failed: {exc}", None)
-        if not np.all(np.isfinite(out.tau)):
+        if not np.isfinite(out.tau).all():
             self.nonfinite_commands += 1
             return self._finish(now, SAFE, "the law returned a non-finite command", None)
         state = HomingState.DEGRADED if degraded else HomingState.HOMING
