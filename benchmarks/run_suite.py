@@ -1,6 +1,10 @@
 """The benchmark suite: measure every figure and write ``BENCHMARKS.md`` (what ``make bench`` runs).
 
-Usage: python benchmarks/run_suite.py [--quick] [--scripts NAME ...] [--json] [--out FILE]
+Usage: python benchmarks/run_suite.py [--quick] [--scripts NAME ...] [--carry-from FILE] [--json]
+[--out FILE]
+
+Beside the Markdown file it writes the results as JSON (``BENCHMARKS.json``), which a later run with
+``--scripts`` can carry the other scripts' figures from.
 """
 
 from __future__ import annotations
@@ -36,7 +40,15 @@ def main(argv: list[str] | None = None) -> int:
         "selected. The suite's own figures are always measured",
     )
     parser.add_argument(
-        "--out", metavar="FILE", help="where to write (default: BENCHMARKS.md at the repo root)"
+        "--carry-from",
+        metavar="FILE",
+        help="an earlier run's results (its BENCHMARKS.json): scripts not selected by --scripts take "
+        "the figures that run measured, marked with its commit and date",
+    )
+    parser.add_argument(
+        "--out",
+        metavar="FILE",
+        help="where to write (default: BENCHMARKS.md at the repo root; the JSON beside it, .json)",
     )
     args = parser.parse_args(argv)
     out = Path(args.out) if args.out else ROOT / "BENCHMARKS.md"
@@ -44,10 +56,22 @@ def main(argv: list[str] | None = None) -> int:
         scripts = select_scripts(args.scripts)
     except ValueError as exc:
         parser.error(str(exc))
-    res = run_suite(ROOT, quick=args.quick, scripts=scripts)
+    previous = None
+    if args.carry_from:
+        if scripts is None:
+            parser.error("--carry-from needs --scripts: without it every script is measured")
+        try:
+            previous = json.loads(Path(args.carry_from).read_text())
+        except (OSError, json.JSONDecodeError) as exc:
+            parser.error(f"--carry-from {args.carry_from}: {exc}")
+        if not isinstance(previous, dict) or not isinstance(previous.get("external"), dict):
+            parser.error(f"--carry-from {args.carry_from}: not the results of run_suite.py (no 'external')")
+    res = run_suite(ROOT, quick=args.quick, scripts=scripts, previous=previous)
+    safe = json_safe(res | {"written": str(out)})
     out.write_text(render_markdown(res))
+    out.with_suffix(".json").write_text(json.dumps(safe, indent=1) + "\n")
     if args.json:
-        print(json.dumps(json_safe(res | {"written": str(out)})))
+        print(json.dumps(safe))
     else:
         for t in res["targets"]:
             print(f"{t['verdict']:>8}  {t['figure']}: {t['measured']} (target {t['target']})")

@@ -16,8 +16,8 @@ from auv_homing_ros.settings.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))  # the suite lives outside the installed package
-from suite.external import parse_bench_output  # noqa: E402
-from suite.report import _table  # noqa: E402
+from suite.external import carry_forward, parse_bench_output  # noqa: E402
+from suite.report import _external, _selection, _table  # noqa: E402
 from suite.suite import external_targets  # noqa: E402
 
 
@@ -147,3 +147,48 @@ def test_a_signal_cycle_is_clean_only_when_gone_in_time_with_a_stop_status() -> 
     assert not bench.clean(0, bench.EXIT_LIMIT_S + 0.1, False, [], sigint)
     assert not bench.clean(0, 0.4, True, [], sigint)  # exited by itself before the signal
     assert not bench.clean(0, 0.4, False, ["Traceback (most recent call last)"], sigint)
+
+
+def test_carry_forward_fills_only_not_selected_scripts_and_marks_their_origin() -> None:
+    not_selected = "not measured (not selected: this run's `--scripts` left it out)"
+    fig = {"name": "cycles clean", "median": 200, "target": "all", "met": True}
+    previous = {
+        "date_utc": "2026-12-01 10:00 UTC",
+        "machine": {"git_commit": "abc1234"},
+        "external": {
+            "benchmarks/a.py": {"measures": "a", "status": "measured", "figures": [fig]},
+            "benchmarks/b.py": {"measures": "b", "status": "measured", "figures": [fig]},
+            "benchmarks/c.py": {"measures": "c", "status": "failed (exit 1)"},
+        },
+    }
+    external = {
+        "benchmarks/a.py": {"measures": "a", "status": not_selected},
+        "benchmarks/b.py": {"measures": "b", "status": "measured", "figures": [dict(fig, median=199)]},
+        "benchmarks/c.py": {"measures": "c", "status": not_selected},
+        "benchmarks/d.py": {"measures": "d", "status": not_selected},
+    }
+    assert carry_forward(external, previous) == ["benchmarks/a.py"]
+    assert external["benchmarks/a.py"]["carried_from"] == {
+        "commit": "abc1234",
+        "date_utc": "2026-12-01 10:00 UTC",
+    }
+    assert external["benchmarks/b.py"]["figures"][0]["median"] == 199  # measured here: kept
+    assert external["benchmarks/c.py"]["status"] == not_selected  # the earlier run failed it
+    assert external["benchmarks/d.py"]["status"] == not_selected  # the earlier run did not have it
+    rows = {r["figure"]: r for r in external_targets(external)}
+    assert "cycles clean (benchmarks/a.py, measured at abc1234 on 2026-12-01 10:00 UTC)" in rows
+    assert "cycles clean (benchmarks/b.py)" in rows
+    # Carried again by a later run: the origin stays the run that measured it.
+    later = {"date_utc": "2026-12-02", "machine": {"git_commit": "def5678"}, "external": external}
+    again = {"benchmarks/a.py": {"measures": "a", "status": not_selected}}
+    carry_forward(again, later)
+    assert again["benchmarks/a.py"]["carried_from"]["commit"] == "abc1234"
+    # The report names the origin in the header and at the script's section.
+    res = {
+        "scripts_selected": ["benchmarks/b.py"],
+        "scripts_carried": ["benchmarks/a.py"],
+        "external": external,
+    }
+    text = "\n".join(_selection(res) + _external(res))
+    assert "**Carried from earlier runs**" in text and "`a.py` (measured at abc1234" in text
+    assert "measured, at abc1234 on 2026-12-01 10:00 UTC (carried from that run)" in text

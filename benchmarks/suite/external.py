@@ -10,7 +10,14 @@ import time
 from pathlib import Path
 from typing import Any
 
-__all__ = ["EXTERNAL_SCRIPTS", "EXTERNAL_TIMEOUTS_S", "parse_bench_output", "run_external", "select_scripts"]
+__all__ = [
+    "EXTERNAL_SCRIPTS",
+    "EXTERNAL_TIMEOUTS_S",
+    "carry_forward",
+    "parse_bench_output",
+    "run_external",
+    "select_scripts",
+]
 
 #: Script (relative to the repository root) → what it measures.
 EXTERNAL_SCRIPTS = {
@@ -142,3 +149,28 @@ def run_external(
             )
         out[rel] = entry
     return out
+
+
+def carry_forward(external: dict[str, Any], previous: dict[str, Any]) -> list[str]:
+    """Fill the not-selected scripts of ``external`` from ``previous`` (an earlier suite's results).
+
+    A script this run did not select takes the earlier run's entry when that run measured it; the
+    entry keeps its figures and output and gains ``carried_from`` (the earlier run's commit and
+    date), which the report and the targets table show. Scripts this run measured, and scripts the
+    earlier run did not measure, are left alone. Returns the scripts carried, in suite order.
+    """
+    commit = str(previous.get("machine", {}).get("git_commit", "unknown commit"))
+    date = str(previous.get("date_utc", "unknown date"))
+    carried = []
+    for rel, entry in external.items():
+        old = previous.get("external", {}).get(rel)
+        if not str(entry.get("status", "")).startswith("not measured (not selected"):
+            continue
+        if not isinstance(old, dict) or not str(old.get("status", "")).startswith("measured"):
+            continue
+        if old.get("carried_from"):  # carried twice: keep where it was measured
+            external[rel] = dict(old)
+        else:
+            external[rel] = dict(old, carried_from={"commit": commit, "date_utc": date})
+        carried.append(rel)
+    return carried

@@ -55,7 +55,8 @@ def render_markdown(res: dict[str, Any]) -> str:
         "# Benchmarks",
         "",
         f"Written by {written_by} on {res['date_utc']}; the suite took {res['suite_wall_s']:.0f} s. "
-        "Every number below comes from that run. Timings are medians of repeated runs with their "
+        "Every number below comes from that run unless marked as carried from an earlier one. "
+        "Timings are medians of repeated runs with their "
         "spread (min – max, n samples); each baseline was measured in the same run. The machine may be "
         "shared: compare figures within one file, not across files. `docs/benchmarks.md` says what "
         "each figure measures.",
@@ -67,14 +68,7 @@ def render_markdown(res: dict[str, Any]) -> str:
             "smaller campaign (labelled). The ROS scripts are not run. Run `make bench` for the full suite.",
             "",
         ]
-    selected = res.get("scripts_selected")
-    if selected is not None:
-        lines += [
-            "**Selected scripts** (`run_suite.py --scripts`): the suite's own figures and "
-            + ", ".join(f"`{Path(s).name}`" for s in selected)
-            + "; the other scripts were not run (marked below). Run `make bench` for every script.",
-            "",
-        ]
+    lines += _selection(res)
     lines += ["## Machine", ""]
     mem = m["memory_gib"]
     lines += _table(
@@ -100,6 +94,33 @@ def render_markdown(res: dict[str, Any]) -> str:
     )
     lines += _single_run(res) + _law(res) + _batch(res) + _campaign(res) + _quality(res) + _external(res)
     return "\n".join(lines).rstrip() + "\n"
+
+
+def _selection(res: dict[str, Any]) -> list[str]:
+    """The notes on scripts selected by ``--scripts`` and carried by ``--carry-from`` (may be none)."""
+    lines: list[str] = []
+    selected = res.get("scripts_selected")
+    carried = res.get("scripts_carried") or []
+    if selected is not None:
+        lines += [
+            "**Selected scripts** (`run_suite.py --scripts`): the suite's own figures and "
+            + ", ".join(f"`{Path(s).name}`" for s in selected)
+            + "; the other scripts were not run in this run (marked below). Run `make bench` for "
+            "every script.",
+            "",
+        ]
+    if carried:
+        lines += [
+            "**Carried from earlier runs** (`run_suite.py --carry-from`): "
+            + ", ".join(
+                f"`{Path(s).name}` (measured at {res['external'][s]['carried_from']['commit']} on "
+                f"{res['external'][s]['carried_from']['date_utc']})"
+                for s in carried
+            )
+            + ". Their figures are that run's, not this one's; each is marked where it appears.",
+            "",
+        ]
+    return lines
 
 
 def _single_run(res: dict[str, Any]) -> list[str]:
@@ -346,7 +367,13 @@ def _quality(res: dict[str, Any]) -> list[str]:
 def _external(res: dict[str, Any]) -> list[str]:
     lines = ["## Scripts in benchmarks/ (ROS, recorder, between pings, robustness, buoyancy, sampling)", ""]
     for script, e in res["external"].items():
-        lines += [f"### `{script}`", "", f"Measures: {e['measures']}. Status: **{e['status']}**.", ""]
+        origin = e.get("carried_from")
+        status = (
+            f"{e['status']}, at {origin['commit']} on {origin['date_utc']} (carried from that run)"
+            if origin
+            else e["status"]
+        )
+        lines += [f"### `{script}`", "", f"Measures: {e['measures']}. Status: **{status}**.", ""]
         if e.get("figures"):
             rows = []
             for f in e["figures"]:

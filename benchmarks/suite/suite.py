@@ -19,7 +19,7 @@ from suite.core_figures import (
     single_run_rtf,
     step_breakdown,
 )
-from suite.external import run_external
+from suite.external import carry_forward, run_external
 from suite.machine import describe_machine
 from suite.quality import homing_quality
 
@@ -58,11 +58,17 @@ CAMPAIGN_TARGET_RUNS = 1000
 
 
 def run_suite(
-    root: Path, quick: bool, log: Callable[[str], None] | None = None, scripts: set[str] | None = None
+    root: Path,
+    quick: bool,
+    log: Callable[[str], None] | None = None,
+    scripts: set[str] | None = None,
+    previous: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Measure everything; ``log`` gets one line per stage (stderr by default).
 
     ``scripts``: the ``benchmarks/`` scripts to run (None: all); the suite's own stages always run.
+    ``previous``: an earlier run's results, whose measured scripts fill those not selected here
+    (marked with that run's commit and date, see :func:`~suite.external.carry_forward`).
     """
     say = log or (lambda msg: print(msg, file=sys.stderr, flush=True))
     plan = Plan.quick() if quick else Plan.full()
@@ -96,6 +102,7 @@ def run_suite(
         res[name] = fn()
         say(f"bench: {name} done in {time.perf_counter() - t0:.1f} s")
     res["suite_wall_s"] = time.perf_counter() - t_start
+    res["scripts_carried"] = carry_forward(res["external"], previous) if previous else []
     res["targets"] = evaluate_targets(res)
     return res
 
@@ -209,10 +216,12 @@ def external_targets(external: dict[str, Any]) -> list[dict[str, Any]]:
     rows = []
     for script, entry in external.items():
         targeted = [f for f in entry.get("figures", []) if "target" in f and "met" in f]
+        origin = entry.get("carried_from")
+        where = f"{script}, measured at {origin['commit']} on {origin['date_utc']}" if origin else script
         for f in targeted:
             value = f.get("median")
             shown = f"{value:.4g} {f.get('unit', '')}".strip() if isinstance(value, int | float) else "—"
-            rows.append(_row(f"{f['name']} ({script})", str(f["target"]), shown, bool(f["met"])))
+            rows.append(_row(f"{f['name']} ({where})", str(f["target"]), shown, bool(f["met"])))
         if not targeted:
-            rows.append(_row(f"figures of {script}", "reported (no numeric target)", entry["status"], None))
+            rows.append(_row(f"figures of {where}", "reported (no numeric target)", entry["status"], None))
     return rows
