@@ -7,9 +7,11 @@ and a QoS compatible with every publisher (rosbag2's rule). The CDR bytes are wr
 ``log_time`` is the receive time (the middleware's reception timestamp, or the node clock under
 ``use_sim_time``), ``publish_time`` the publisher's source timestamp.
 
-Under ``use_sim_time`` a message received before the first ``/clock`` has no time yet: of those, the
-latest of each topic (a latched state, the last report) is kept and written at the first clock's
-time, the older ones are counted and dropped, so the log starts with one message per topic.
+Under ``use_sim_time`` a message received before the first ``/clock`` has no time yet, and many
+arrive at the first clock's time: of all those, the latest of each topic (a latched state, the last
+report, or what replaced it at that time) is kept and written at the first clock's time once the
+clock has moved on; the older ones are counted and dropped, so the log starts with one message per
+topic.
 
 The file is flushed every ``flush_period`` seconds (steady clock, so it never stalls with sim
 time): a SIGKILL loses at most that much. SIGINT and SIGTERM finish the file (summary, footer),
@@ -67,7 +69,9 @@ class Recorder(Node):
         self._raw_subscriptions: dict[str, Any] = {}
         self._closed = False
         self._clock_started = not self._use_sim_time
-        self._held: dict[str, tuple[bytes, int, int]] = {}  # before the first /clock: topic -> latest
+        # Until the clock passes its first time: topic -> latest (data, source stamp, sequence).
+        self._held: dict[str, tuple[bytes, int, int]] = {}
+        self._first_ns: int | None = None  # the first /clock's time, while the held ones wait
         self._dropped_before_clock = 0
         if self._use_sim_time:  # created before the topics' subscriptions, so its callback comes first
             self._first_clock = self.create_subscription(
@@ -122,16 +126,27 @@ class Recorder(Node):
             self.get_logger().info(f"recording {topic} [{type_name}] from {len(offers)} publisher(s)")
 
     def _on_clock(self, data: bytes) -> None:
-        """The first /clock: write the latest message of each topic held until now, at its time."""
-        if not self._clock_started and not self._closed:
+        """/clock: its first time starts the log; once it moves on, the held messages are written."""
+        if self._closed:
+            return
+        now = self.get_clock().now().nanoseconds  # the time source took the clock message already
+        if not self._clock_started:
+            self._clock_started, self._first_ns = True, now
+        elif self._first_ns is not None and now > self._first_ns:
             self._release_held()
 
     def _release_held(self) -> None:
-        self._clock_started = True
-        now = self.get_clock().now().nanoseconds  # the time source took the clock message already
+        """Write the held messages at the first clock's time (0 when no clock came)."""
+        at = self._first_ns or 0
+        self._clock_started, self._first_ns = True, None
         for topic, (data, source, sequence) in self._held.items():
-            self._writer.write(topic, data, now, source or now, sequence)
+            self._writer.write(topic, data, at, source or at, sequence)
         self._held.clear()
+
+    def _hold(self, topic: str, data: bytes, source: int, sequence: int) -> None:
+        if self._held.pop(topic, None) is not None:
+            self._dropped_before_clock += 1
+        self._held[topic] = (data, source, sequence)
 
     def _on_message(self, topic: str, data: bytes, info: dict[str, Any]) -> None:
         self._received += 1
@@ -140,13 +155,16 @@ class Recorder(Node):
         source = int(info.get("source_timestamp") or 0) if isinstance(info, dict) else 0
         sequence = int(info.get("publication_sequence_number") or 0) if isinstance(info, dict) else 0
         if not self._clock_started:
-            if self._held.pop(topic, None) is not None:
-                self._dropped_before_clock += 1
-            self._held[topic] = (data, source, sequence)
+            self._hold(topic, data, source, sequence)
             return
         received = info.get("received_timestamp") if isinstance(info, dict) else None
         if self._use_sim_time or not received:
             received = self.get_clock().now().nanoseconds
+        if self._first_ns is not None:  # the clock has not moved on from its first time yet
+            if received <= self._first_ns:
+                self._hold(topic, data, source, sequence)
+                return
+            self._release_held()
         self._writer.write(topic, data, int(received), source or int(received), sequence)
 
     def _flush(self) -> None:
@@ -162,7 +180,7 @@ class Recorder(Node):
         """Finish the MCAP file (summary, footer); later messages are dropped."""
         if self._closed:
             return
-        if not self._clock_started:  # no /clock came: keep what was held, at time 0
+        if self._held or self._first_ns is not None:  # the clock never moved on (or never came)
             self._release_held()
         self._closed = True
         self._writer.close()
@@ -172,8 +190,8 @@ class Recorder(Node):
         )
         if self._dropped_before_clock:
             text += (
-                f"; {self._dropped_before_clock} received before the first /clock not recorded (only the "
-                "latest of each topic is written, at the first clock)"
+                f"; {self._dropped_before_clock} received before or at the first /clock's time not "
+                "recorded (only the latest of each topic is written, at that time)"
             )
         if self.context.ok():
             self.get_logger().info(text)

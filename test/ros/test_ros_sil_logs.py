@@ -110,11 +110,11 @@ def test_any_ros_reader_decodes_every_message_of_a_sil_log(
     assert counts[topics.AHRS_IMU.fqn] == 2001 and counts[topics.CONTROLLER_WRENCH.fqn] >= 2001
     negative = [(t, s) for t, s in stamps if s < 0.0]
     assert not negative, negative[:5]
-    # No copies at t = 0 (the old handshake sent each sensor sample there 1,317 times). Different
-    # messages may share it: the state held before the first /clock, then the first command's.
-    copies = {t: n for (t, _), n in at_start.items() if n > 1}
-    assert not copies, f"copies of one message at the first log time: {copies}"
+    # At most one message per topic at t = 0 (the old handshake sent each sensor sample there 1,317
+    # times; the state held before the first /clock and the first command's state both had t = 0).
     per_topic = Counter(t for (t, _), n in at_start.items() for _ in range(n))
+    crowded = {t: n for t, n in per_topic.items() if n > 1}
+    assert not crowded, f"more than one message of a topic at the first log time: {crowded}"
     assert per_topic[topics.AHRS_IMU.fqn] == 1 and per_topic[topics.USBL_GEOMETRY.fqn] == 1
     if which == "pipelined_arrivals_log":
         assert topics.USBL_TDOA.fqn not in summary and counts[topics.USBL_ARRIVALS.fqn] == 2001
