@@ -294,6 +294,23 @@ def test_slightly_buoyant_preset_arrives_with_the_option(vehicle: str) -> None:
     assert r.t_arrival is not None and r.t_arrival < 760.0
 
 
+def test_the_shipped_buoyant_scenario_is_the_paper_case_with_the_preset_and_the_option() -> None:
+    """config/scenarios/paper_section6_buoyant_0p2.yaml: paper_section6 but for the 0.2 % buoyant
+    vehicle and heave_compensation; it arrives."""
+    folder = Path(__file__).resolve().parents[2] / "config" / "scenarios"
+    paper = yaml.safe_load((folder / "paper_section6.yaml").read_text())
+    trimmed = yaml.safe_load((folder / "paper_section6_buoyant_0p2.yaml").read_text())
+    assert trimmed.pop("vehicle") == "sirene_like_buoyant_0p2" and paper.pop("vehicle") == "sirene_like"
+    assert trimmed["controller"].pop("heave_compensation") is True
+    assert "heave_compensation" not in paper["controller"]
+    del paper["description"], trimmed["description"]
+    assert trimmed == paper
+    r = simulate(load_scenario("paper_section6_buoyant_0p2"))
+    assert abs(r.scenario.vehicle.B / r.scenario.vehicle.W - 1.002) < 1e-12
+    assert r.arrived and r.cpa <= 1.0
+    assert r.t_arrival is not None and r.t_arrival < 760.0
+
+
 def test_slightly_buoyant_preset_misses_by_more_than_the_radius_with_the_papers_law() -> None:
     """The same 0.2 % buoyant preset with the paper's law (W = B assumed): the steady heave through the
     water is not in d_d, and the vehicle passes the pinger at about 1.17 m, outside the 1 m radius; it
