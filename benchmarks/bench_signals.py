@@ -81,6 +81,16 @@ def _argv(node: str, executor: str, work: Path, cycle: int) -> list[str]:
     return argv + [a for k, v in params.items() for a in ("-p", f"{k}:={v}")]
 
 
+def where(text: str) -> str:
+    """Where a traceback was raised: ``package`` when a frame is in the package's modules, else
+    ``start-up`` (the interpreter's own start-up: ``site``, or the console script's import line before
+    the package's first statement ran); empty without a traceback."""
+    if CRASH_MARKS[0] not in text and CRASH_MARKS[1] not in text:
+        return ""
+    frames = [line for line in text.splitlines() if line.lstrip().startswith('File "')]
+    return "package" if any("/auv_homing_ros/" in f for f in frames) else "start-up"
+
+
 def clean(status: int, exit_s: float | None, exited_before_signal: bool, crash: list[str], sig: int) -> bool:
     """Whether a cycle passes: gone within the limit after the signal, status 0 or the signal's own
     (its default action, or ``128 + sig`` from a shell-like handler), no crash report in the output."""
@@ -130,24 +140,33 @@ def cycle(
         "exit_s": exit_s,
         "exited_before_signal": early_exit is not None,
         "crash": crash,
+        "where": where(text),
         "ok": ok,
         "output": "" if ok else text[-1500:],
     }
 
 
-def configs(node: str) -> list[tuple[str, str]]:
+def configs(node: str, signals: tuple[str, ...] = tuple(SIGNALS)) -> list[tuple[str, str]]:
     """(executor, signal) pairs measured for ``node`` (the player has no executor)."""
     executors = ("single",) if node == "player" else EXECUTORS
-    return [(e, s) for e in executors for s in SIGNALS]
+    return [(e, s) for e in executors for s in signals]
 
 
-def run_node_kind(node: str, cycles: int, domain: int, work: Path, seed: int) -> list[dict[str, Any]]:
+def run_node_kind(
+    node: str,
+    cycles: int,
+    domain: int,
+    work: Path,
+    seed: int,
+    delays: tuple[float, float] = DELAY_S,
+    signals: tuple[str, ...] = tuple(SIGNALS),
+) -> list[dict[str, Any]]:
     """Every cycle of one node kind, its configurations interleaved, in one domain."""
     rng = random.Random(seed)
-    jobs = [(e, s, i) for i in range(cycles) for e, s in configs(node)]
+    jobs = [(e, s, i) for i in range(cycles) for e, s in configs(node, signals)]
     rows = []
     for n, (e, s, i) in enumerate(jobs, 1):
-        rows.append(cycle(node, e, s, rng.uniform(*DELAY_S), domain, work, i))
+        rows.append(cycle(node, e, s, rng.uniform(*delays), domain, work, i))
         if n % 50 == 0:
             print(f"  {node}: {n}/{len(jobs)} cycles", file=sys.stderr, flush=True)
     return rows
@@ -165,6 +184,8 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "other_status": sorted({r["status"] for r in rows if r["status"] not in (0, -sig, 128 + sig)}),
         "not_gone": sum(r["exit_s"] is None for r in rows),
         "crash": sum(bool(r["crash"]) for r in rows),
+        "traceback_in_package": sum(r["where"] == "package" for r in rows),
+        "traceback_in_start_up": sum(r["where"] == "start-up" for r in rows),
         "exited_before_signal": sum(r["exited_before_signal"] for r in rows),
         "max_exit_s": max(times, default=float("nan")),
         "median_exit_s": sorted(times)[len(times) // 2] if times else float("nan"),
@@ -177,7 +198,20 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=len(NODES), help="node kinds measured side by side")
     ap.add_argument("--nodes", nargs="+", choices=NODES, default=list(NODES))
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument(
+        "--delays",
+        nargs=2,
+        type=float,
+        default=list(DELAY_S),
+        metavar=("LO", "HI"),
+        help="range [s] the signal's delay after the start is drawn from (default: %(default)s); "
+        "a range near 0 measures signals during start-up",
+    )
+    ap.add_argument("--signals", nargs="+", choices=list(SIGNALS), default=list(SIGNALS))
     args = ap.parse_args(argv)
+    delays = (args.delays[0], args.delays[1])
+    if not 0.0 <= delays[0] <= delays[1]:
+        ap.error(f"--delays: need 0 <= LO <= HI, got {delays[0]:g} {delays[1]:g}")
     # A process started in the background inherits SIGINT ignored, and so would every node it starts:
     # a SIGINT before the node's own handler would then be lost. Start them with the default.
     signal.signal(signal.SIGINT, signal.default_int_handler)
@@ -188,7 +222,16 @@ def main(argv: list[str] | None = None) -> int:
         _timeline(work / "timeline.mcap")
         with ThreadPoolExecutor(args.workers) as pool:
             futures = [
-                pool.submit(run_node_kind, node, args.cycles, DOMAIN_BASE + k, work, args.seed + k)
+                pool.submit(
+                    run_node_kind,
+                    node,
+                    args.cycles,
+                    DOMAIN_BASE + k,
+                    work,
+                    args.seed + k,
+                    delays,
+                    tuple(args.signals),
+                )
                 for k, node in enumerate(args.nodes)
             ]
             rows = [r for f in futures for r in f.result()]
@@ -201,22 +244,25 @@ def main(argv: list[str] | None = None) -> int:
 
     print(
         f"{len(rows)} cycles in {wall:.0f} s ({args.workers} node kinds side by side); signal "
-        f"{DELAY_S[0]:g}-{DELAY_S[1]:g} s after the start, exit limit {EXIT_LIMIT_S:g} s"
+        f"{delays[0]:g}-{delays[1]:g} s after the start, exit limit {EXIT_LIMIT_S:g} s"
     )
-    header = "node         signal   executor  ok/cycles  status 0  signal's  other  not gone  crash  max exit"
+    header = (
+        "node         signal   executor  ok/cycles  status 0  signal's  other  not gone  crash  "
+        "max exit  tracebacks (package / start-up)"
+    )
     print(header)
     for (node, sig, ex), s in sorted(summary.items()):
         print(
             f"{node:12} {sig:8} {ex:9} {s['ok']:4}/{s['cycles']:<4}  {s['status_0']:8}  "
             f"{s['signal_status']:8}  {len(s['other_status']):5}  {s['not_gone']:8}  {s['crash']:5}  "
-            f"{s['max_exit_s']:7.2f} s"
+            f"{s['max_exit_s']:7.2f} s  {s['traceback_in_package']} / {s['traceback_in_start_up']}"
         )
     failed = [r for r in rows if not r["ok"]]
     for r in failed[:10]:
         print(
             f"\nFAILED {r['node']} {r['executor']} {r['signal']} after {r['delay_s']:.2f} s: "
             f"status {r['status']}, exit {r['exit_s']}, crash marks {r['crash']}, "
-            f"exited before the signal {r['exited_before_signal']}"
+            f"exited before the signal {r['exited_before_signal']}, traceback in: {r['where'] or '-'}"
         )
         print("  " + r["output"].replace("\n", "\n  "))
 

@@ -1,18 +1,34 @@
-"""The console scripts of the nodes: stop requests are handled from the first statement on.
+"""The console scripts of the nodes: stop requests are handled from the module's first statement on.
 
-Each entry point installs :mod:`.stop`'s handlers, then imports its node module (about 0.5 s of
-rclpy, numpy and numba), then runs the node's ``main()``; a SIGINT or SIGTERM during the import is
-a stop request like any other (exit 0), instead of a KeyboardInterrupt traceback.
-``python -m auv_homing_ros.ros.entry NODE [ARGS]`` does the same.
+This module's first statements put a handler on SIGINT and SIGTERM that only notes the signal; each
+entry point then installs :mod:`.stop`'s handlers (passing on a noted signal), imports its node
+module (about 0.5 s of rclpy, numpy and numba) and runs the node's ``main()``. A signal during those
+imports is a stop request like any other (exit 0), instead of a KeyboardInterrupt traceback. Only a
+signal during the interpreter's own start-up, before this module runs, still meets Python's default
+handler. ``python -m auv_homing_ros.ros.entry NODE [ARGS]`` does the same.
 """
 
 from __future__ import annotations
 
-import importlib
-import sys
-from collections.abc import Callable, Sequence
+import signal
+from types import FrameType
 
-from auv_homing_ros.ros import stop
+_noted: list[int] = []
+
+
+def _note(signum: int, frame: FrameType | None) -> None:
+    _noted.append(signum)
+
+
+for _sig in (signal.SIGINT, signal.SIGTERM):
+    signal.signal(_sig, _note)
+
+# The handler above goes in before anything else of the package is imported: that is the point.
+import importlib  # noqa: E402
+import sys  # noqa: E402
+from collections.abc import Callable, Sequence  # noqa: E402
+
+from auv_homing_ros.ros import stop  # noqa: E402
 
 __all__ = ["NODES", "controller", "main", "player", "recorder", "simulator", "usbl_driver"]
 
@@ -28,6 +44,8 @@ NODES = {
 
 def _run(node: str) -> int:
     stop.install()
+    for signum in _noted:
+        stop.request(signum)
     # Imported here, after the handlers, on purpose: that is the point of this module.
     module = importlib.import_module(NODES[node])
     if stop.requested():

@@ -65,8 +65,14 @@ def install() -> None:
             signal.signal(sig, _on_signal)
 
 
-def request() -> None:
-    """Ask for the stop from inside the process (a lifecycle shutdown), as a signal would."""
+def request(signum: int | None = None) -> None:
+    """Ask for the stop from inside the process, as a signal would.
+
+    ``signum``: the signal that asked for it before :func:`install` (the console scripts note
+    one); ``None`` for a request of the process itself (a lifecycle shutdown).
+    """
+    if signum is not None:
+        _received.append(signum)
     _stop.set()
 
 

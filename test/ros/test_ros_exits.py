@@ -11,6 +11,7 @@ too (a restarted controller that refuses must not leave the thrusters on the pre
 from __future__ import annotations
 
 import signal
+import subprocess
 import sys
 from pathlib import Path
 
@@ -126,3 +127,21 @@ def test_a_bad_parameter_file_is_one_line_and_exit_2(
     assert len(lines) == 1, proc.output
     assert str(path) in lines[0] and "Traceback" not in proc.output
     assert ("cannot read" if problem == "missing" else "not valid YAML at line 4") in lines[0], lines[0]
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_while_the_entry_point_imports_is_a_stop_request(sig: signal.Signals) -> None:
+    """The console script's module notes a signal from its first statements on, before it imports
+    the stop handling and the node: the process exits 0 with no traceback and names the signal."""
+    code = (
+        "import os, sys\n"
+        "from auv_homing_ros.ros import entry, stop\n"
+        f"os.kill(os.getpid(), {int(sig)})\n"  # before the entry point installs the stop handlers
+        "status = entry.controller()\n"
+        "print('stop by', stop.received())\n"
+        "sys.exit(status)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert "Traceback" not in out.stderr + out.stdout, out.stderr
+    assert out.stdout.strip() == f"stop by {sig.name}", out.stdout
