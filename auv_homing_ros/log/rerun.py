@@ -104,7 +104,9 @@ class RerunResult:
             ``usbl/direction`` (``usbl.direction_source: direction``).
         clock: ``/clock`` (sim time) or ``receive time``.
         t_s: (K,) times of the paired wrenches, s from the log start. logged, recomputed: (K, 3).
+        stamp_s: (K,) header stamps of the paired wrenches, the controller's clock [s].
         z2, z3, V1, V3: the law's error variables of the re-run commands (NaN for a zero command).
+        d: (K, 3) the direction to the pinger the law used, body FRD (NaN for a zero command).
         skipped: logged wrenches the re-run made no command for (not compared), but ``stalled`` and
             ``exit_zero``.
         stalled: logged zero wrenches sent ``stall_timeout`` wall seconds or more after the AHRS sample
@@ -123,10 +125,12 @@ class RerunResult:
     t_s: np.ndarray
     logged: np.ndarray
     recomputed: np.ndarray
+    stamp_s: np.ndarray
     z2: np.ndarray
     z3: np.ndarray
     V1: np.ndarray
     V3: np.ndarray
+    d: np.ndarray
     skipped: int
     rel_tol: float
     tdoa_source: str = USBL_TDOA.name
@@ -319,10 +323,12 @@ def rerun_streams(
         t_s=np.array([(streams.wrench[k][0] - streams.start_ns) * 1e-9 for k, _ in pairs]),
         logged=logged,
         recomputed=recomputed,
+        stamp_s=np.array([streams.wrench[k][2] * 1e-9 for k, _ in pairs]),
         z2=np.array([o.z2 if o is not None else nan for o in outs], dtype=float),
         z3=np.array([o.z3 if o is not None else (nan, nan) for o in outs], dtype=float).reshape(-1, 2),
         V1=np.array([o.V1 if o is not None else nan for o in outs], dtype=float),
         V3=np.array([o.V3 if o is not None else nan for o in outs], dtype=float),
+        d=np.array([o.d if o is not None else (nan, nan, nan) for o in outs], dtype=float).reshape(-1, 3),
         skipped=skipped,
         rel_tol=rel_tol,
         tdoa_source=(

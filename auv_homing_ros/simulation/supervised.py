@@ -30,11 +30,20 @@ from auv_homing_ros.supervision.mounting import SensorMounts
 from auv_homing_ros.supervision.ping_check import TdoaChecker, TdoaFit
 from auv_homing_ros.supervision.supervisor import HomingState, InputOutcome, Supervisor, SupervisorParams
 
-__all__ = ["ERROR_RANGE", "run_supervised"]
+__all__ = ["ERROR_RANGE", "TURN_RATE", "direction_error_deg", "run_supervised"]
 
 #: Range [m] beyond which ``direction_error_rms_deg`` is measured (nearer, the pinger moves across
 #: the field of view between pings faster than any input can follow).
 ERROR_RANGE = 20.0
+#: Body rate [deg/s] above which a command counts as turning (``direction_error_rms_turning_deg``):
+#: where a fix's latency turns into a direction error (about the rate times the latency).
+TURN_RATE = 1.0
+
+
+def direction_error_deg(d: np.ndarray, d_true: np.ndarray) -> float:
+    """The angle [deg] between a direction ``d`` and the true direction ``d_true`` (same frame)."""
+    cos = float(d @ d_true) / float(np.linalg.norm(d) * np.linalg.norm(d_true))
+    return math.degrees(math.acos(min(1.0, max(-1.0, cos))))
 
 
 def run_supervised(
@@ -55,7 +64,8 @@ def run_supervised(
     (simulated and compensated alike; identity by default). Also ``direction_error_rms_deg``: the
     RMS angle between the law's direction and the true one (from the array centre) at the commands
     of ``homing`` farther than ``ERROR_RANGE`` from the pinger (the direction input's quality: noise,
-    latency).
+    latency); ``direction_error_rms_turning_deg`` the same over the commands at a body rate above
+    ``TURN_RATE`` (``turning_commands`` of them), where a fix's latency matters.
     """
     plant = SteppedPlant(scn, faults, seed=seed, mounts=mounts)
     array = scn.array
@@ -79,6 +89,8 @@ def run_supervised(
     dt = plant.cfg.dt
     ping(plant.measure(), 0.0)  # the ping the run starts from
     err2, n_err = 0.0, 0
+    turn2, n_turn = 0.0, 0
+    turn_rate = math.radians(TURN_RATE)
     tau, state = np.zeros(3), sup.state
     r_arr, t_arr = np.nan, None
     time_in: dict[str, float] = {}
@@ -97,9 +109,12 @@ def run_supervised(
             tau, state, out = sup.command(t)
             if out is not None and state == HomingState.HOMING and plant.range_m > ERROR_RANGE:
                 d_true = plant.rotation().T @ (plant.truth.pinger - array_centre(plant.x, plant.truth.offset))
-                cos = float(out.d @ d_true) / float(np.linalg.norm(out.d) * np.linalg.norm(d_true))
-                err2 += math.degrees(math.acos(min(1.0, max(-1.0, cos)))) ** 2
+                e2 = direction_error_deg(out.d, d_true) ** 2
+                err2 += e2
                 n_err += 1
+                if float(np.linalg.norm(plant.x[10:13])) > turn_rate:
+                    turn2 += e2
+                    n_turn += 1
         time_in[str(state)] = time_in.get(str(state), 0.0) + dt
         plant.track()
         if state == HomingState.ARRIVED:
@@ -120,5 +135,7 @@ def run_supervised(
         "outlier_pairs": sup.checker.outlier_pairs,
         "reason": sup.reason,
         "direction_error_rms_deg": math.sqrt(err2 / n_err) if n_err else math.nan,
+        "direction_error_rms_turning_deg": math.sqrt(turn2 / n_turn) if n_turn else math.nan,
+        "turning_commands": n_turn,
         "nonfinite_commands": sup.nonfinite_commands,
     }

@@ -201,7 +201,7 @@ def write_sil_like_log(
     DVL at 10 Hz, AHRS at 100 Hz, and on every AHRS sample the wrench the controller node computes
     on the steady clock: the supervisor and law fed each message at its receive time (its log time),
     the ping stamped with it and held until the next AHRS sample, as the node does. Returns, per
-    wrench, the law's inputs (Δ_eq held from the last ping, v, v_r, ω, R), its τ and z2."""
+    wrench, the law's inputs (Δ_eq held from the last ping, v, v_r, ω, R), its τ, z2, d and stamp [s]."""
     from auv_homing_ros.core.control import HomingController
     from auv_homing_ros.core.geometry import rot_from_quat
     from auv_homing_ros.interfaces import conversions as cv
@@ -278,6 +278,9 @@ def write_sil_like_log(
             assert out is not None, sup.reason  # every input fresh: the law's command
             wrench = cv.build_wrench(tau[0], tau[1], tau[2], stamp, frames)
             w.write(topics.CONTROLLER_WRENCH.fqn, serialize_message(wrench), t + 6_000, t + 5_000)
-            wrenches.append({"inputs": law.inputs, "tau": tau.copy(), "z2": float(out.z2)})
+            d = out.d.copy()
+            wrenches.append(
+                {"inputs": law.inputs, "tau": tau.copy(), "z2": float(out.z2), "d": d, "stamp": stamp}
+            )
             x = rk4_step(x, tau, dt, truth.v_c_I, scn.vehicle)
     return wrenches

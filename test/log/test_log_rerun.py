@@ -38,6 +38,14 @@ def test_unchanged_controller_reproduces_the_logged_wrench(sil_log: tuple[Path, 
     assert np.abs(result.logged).max(axis=0).min() > 0  # every axis was exercised
 
 
+def test_rerun_gives_the_laws_direction_at_each_command_stamp(sil_log: tuple[Path, list[dict]]) -> None:
+    path, wrenches = sil_log
+    result = rerun(path)
+    np.testing.assert_allclose(result.stamp_s, [w["stamp"] for w in wrenches], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(result.d, np.array([w["d"] for w in wrenches]), rtol=1e-12, atol=1e-15)
+    assert np.allclose(np.linalg.norm(result.d, axis=1), 1.0, atol=1e-6)
+
+
 def test_changed_gain_changes_the_wrench_as_the_core_predicts(sil_log: tuple[Path, list[dict]]) -> None:
     path, wrenches = sil_log
     k2_new = 0.05
