@@ -151,6 +151,12 @@ def run_external(
     return out
 
 
+def measured_at(entry: dict[str, Any]) -> str | None:
+    """``COMMIT on DATE`` of the earlier run a carried script's ``entry`` comes from (None: this run's)."""
+    origin = entry.get("carried_from")
+    return f"{origin['commit']} on {origin['date_utc']}" if origin else None
+
+
 def carry_forward(external: dict[str, Any], previous: dict[str, Any]) -> list[str]:
     """Fill the not-selected scripts of ``external`` from ``previous`` (an earlier suite's results).
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from suite.external import measured_at
+
 __all__ = ["render_markdown"]
 
 
@@ -112,11 +114,7 @@ def _selection(res: dict[str, Any]) -> list[str]:
     if carried:
         lines += [
             "**Carried from earlier runs** (`run_suite.py --carry-from`): "
-            + ", ".join(
-                f"`{Path(s).name}` (measured at {res['external'][s]['carried_from']['commit']} on "
-                f"{res['external'][s]['carried_from']['date_utc']})"
-                for s in carried
-            )
+            + ", ".join(f"`{Path(s).name}` (measured at {measured_at(res['external'][s])})" for s in carried)
             + ". Their figures are that run's, not this one's; each is marked where it appears.",
             "",
         ]
@@ -367,12 +365,8 @@ def _quality(res: dict[str, Any]) -> list[str]:
 def _external(res: dict[str, Any]) -> list[str]:
     lines = ["## Scripts in benchmarks/ (ROS, recorder, between pings, robustness, buoyancy, sampling)", ""]
     for script, e in res["external"].items():
-        origin = e.get("carried_from")
-        status = (
-            f"{e['status']}, at {origin['commit']} on {origin['date_utc']} (carried from that run)"
-            if origin
-            else e["status"]
-        )
+        origin = measured_at(e)
+        status = f"{e['status']}, at {origin} (carried from that run)" if origin else e["status"]
         lines += [f"### `{script}`", "", f"Measures: {e['measures']}. Status: **{status}**.", ""]
         if e.get("figures"):
             rows = []

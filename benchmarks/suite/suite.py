@@ -19,7 +19,7 @@ from suite.core_figures import (
     single_run_rtf,
     step_breakdown,
 )
-from suite.external import carry_forward, run_external
+from suite.external import carry_forward, measured_at, run_external
 from suite.machine import describe_machine
 from suite.quality import homing_quality
 
@@ -216,8 +216,8 @@ def external_targets(external: dict[str, Any]) -> list[dict[str, Any]]:
     rows = []
     for script, entry in external.items():
         targeted = [f for f in entry.get("figures", []) if "target" in f and "met" in f]
-        origin = entry.get("carried_from")
-        where = f"{script}, measured at {origin['commit']} on {origin['date_utc']}" if origin else script
+        origin = measured_at(entry)
+        where = f"{script}, measured at {origin}" if origin else script
         for f in targeted:
             value = f.get("median")
             shown = f"{value:.4g} {f.get('unit', '')}".strip() if isinstance(value, int | float) else "—"
