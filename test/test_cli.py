@@ -24,7 +24,9 @@ def _choices() -> dict[str, argparse.ArgumentParser]:
     return dict(sub.choices)
 
 
-COMMANDS = ("simulate", "demo", "sil", "params", "info", "recover", "replay", "rerun", "plot", "montecarlo")
+COMMANDS = (
+    "simulate", "demo", "sil", "params", "info", "recover", "replay", "rerun", "plot", "montecarlo", "tune",
+)  # fmt: skip
 
 
 def test_every_command_is_listed_here() -> None:

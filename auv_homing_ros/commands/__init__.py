@@ -16,6 +16,7 @@ COMMAND_MODULES = (
     "log_info",
     "log_commands",
     "montecarlo",
+    "tune",
 )
 #: The sub-commands each module registers: ``auv-homing CMD`` imports only CMD's module (``info``
 #: then starts without numba, matplotlib or the ROS nodes).
@@ -27,4 +28,5 @@ SUBCOMMANDS = {
     "log_info": ("info", "recover"),
     "log_commands": ("replay", "rerun", "plot"),
     "montecarlo": ("montecarlo",),
+    "tune": ("tune",),
 }

@@ -11,9 +11,11 @@ from auv_homing_ros.settings.files import (
 )
 from auv_homing_ros.settings.param_files import (
     node_values,
+    overlay_file,
     parameter_file,
     read_parameter_file,
     write_parameter_files,
+    yaml_value,
 )
 from auv_homing_ros.settings.registry import (
     NODES,
@@ -47,6 +49,7 @@ __all__ = [
     "node_setting",
     "node_settings",
     "node_values",
+    "overlay_file",
     "normalized",
     "parameter_file",
     "parse_scenario",
@@ -59,4 +62,5 @@ __all__ = [
     "validated",
     "vehicle_from_mapping",
     "write_parameter_files",
+    "yaml_value",
 ]

@@ -25,9 +25,11 @@ from auv_homing_ros.settings.values import validated
 __all__ = [
     "SHIPPED_NODES",
     "node_values",
+    "overlay_file",
     "parameter_file",
     "read_parameter_file",
     "write_parameter_files",
+    "yaml_value",
 ]
 
 #: The nodes whose parameter files ship in ``config/``.
@@ -42,7 +44,7 @@ _HEADER = """\
 """
 
 
-def _value(value: Any) -> str:
+def yaml_value(value: Any) -> str:
     """``value`` as one line of YAML flow style (floats keep their decimal point, as rcl needs)."""
     text = yaml.safe_dump(value, default_flow_style=True, width=1 << 20)
     return text.split("\n", 1)[0]
@@ -86,7 +88,23 @@ def parameter_file(node: str, values: Mapping[str, Any] | None = None, key: str 
     lines += [f"{key or '/**/' + node}:", "  ros__parameters:"]
     for s in node_settings(node):
         lines += _comment(s, node)
-        lines.append(f"    {s.name}: {_value(given.get(s.name, s.default))}")
+        lines.append(f"    {s.name}: {yaml_value(given.get(s.name, s.default))}")
+    return "\n".join(lines) + "\n"
+
+
+def overlay_file(node: str, values: Mapping[str, Any], header: str = "") -> str:
+    """A parameter file of ``node`` with only ``values`` (validated, ConfigError), each commented.
+
+    ``header`` (lines without ``#``) goes on top as comments; load the file after the node's full
+    file (later files win).
+    """
+    given = node_values(node, values, f"parameters of {node}")
+    lines = [f"# {line}".rstrip() for line in header.splitlines()]
+    lines += [f"/**/{node}:", "  ros__parameters:"]
+    for s in node_settings(node):
+        if s.name in given:
+            lines += _comment(s, node)
+            lines.append(f"    {s.name}: {yaml_value(given[s.name])}")
     return "\n".join(lines) + "\n"
 
 
