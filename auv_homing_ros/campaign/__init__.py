@@ -1,4 +1,4 @@
-"""Monte Carlo campaigns: distributions of scenario keys, runs in batches on local workers or Dask."""
+"""Monte Carlo campaigns (distributions, seeding, local or Dask execution) and gain tuning on them."""
 
 from auv_homing_ros.campaign.distributions import (
     VARY_GRAMMAR,
@@ -17,6 +17,7 @@ from auv_homing_ros.campaign.execution import (
 )
 from auv_homing_ros.campaign.results import CampaignResult
 from auv_homing_ros.campaign.spec import CampaignSpec, make_campaign
+from auv_homing_ros.campaign.tuning import Gains, Problem, Task, TuneProgress, TuneResult, evaluate_all, tune
 
 __all__ = [
     "VARY_GRAMMAR",
@@ -24,13 +25,20 @@ __all__ = [
     "CampaignSpec",
     "ChunkResult",
     "Distribution",
+    "Gains",
+    "Problem",
     "Progress",
+    "Task",
+    "TuneProgress",
+    "TuneResult",
     "Variation",
     "default_batch_size",
+    "evaluate_all",
     "make_campaign",
     "parse_distribution",
     "parse_vary",
     "peak_rss_bytes",
     "run_campaign",
     "run_chunk",
+    "tune",
 ]

@@ -25,8 +25,8 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from auv_homing_ros.campaign import VARY_GRAMMAR
-from auv_homing_ros.campaign.tuning import Evaluation, Gains, Problem, Task, TuneProgress, evaluate_all, tune
+from auv_homing_ros.campaign import VARY_GRAMMAR, Gains, Problem, Task, TuneProgress, evaluate_all, tune
+from auv_homing_ros.campaign.tuning import Evaluation
 from auv_homing_ros.commands.common import add_scenario_arguments, json_safe
 from auv_homing_ros.errors import ConfigError
 from auv_homing_ros.plots import plot_campaign
