@@ -11,8 +11,8 @@ campaign scores 1000 and more). The search is differential evolution over log10 
 k31 and k32 (``--decades`` around the scenario's gains, below half the sampled-data bound).
 Then the scenario's gains, each ``--compare`` overlay and the tuned gains run a fresh campaign with
 another seed (``--validate-seed``). Written into ``--out``: ``controller_tuned.yaml`` (a controller
-parameter overlay: load it after ``config/controller.yaml``), ``tune.json`` (the report) and the
-tuned gains' campaign figures.
+parameter overlay: load it after ``config/controller.yaml``), ``tune.json`` (the report), ``tuning.png``
+(the search and the candidates) and the tuned gains' campaign figures.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ from auv_homing_ros.campaign import VARY_GRAMMAR, Gains, Problem, Task, TuneProg
 from auv_homing_ros.campaign.tuning import Evaluation
 from auv_homing_ros.commands.common import add_scenario_arguments, json_safe
 from auv_homing_ros.errors import ConfigError
-from auv_homing_ros.plots import plot_campaign
+from auv_homing_ros.plots import plot_campaign, plot_tuning
 from auv_homing_ros.settings.param_files import node_values, overlay_file, read_parameter_file
 from auv_homing_ros.settings.registry import node_setting
 
@@ -140,7 +140,7 @@ def run(args: argparse.Namespace) -> int:
         f"{header}\nLoad after config/controller.yaml (later files win); tune.json has the report.",
     )
     _write_atomically(out / "controller_tuned.yaml", overlay)
-    figures = [str(p) for p in plot_campaign(tuned_campaign, out)]
+    figures = [str(p) for p in (*plot_tuning(found, fresh, out), *plot_campaign(tuned_campaign, out))]
     report = {
         "scenario": args.scenario,
         "overrides": list(args.overrides),

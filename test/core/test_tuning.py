@@ -110,7 +110,7 @@ def test_tune_writes_an_overlay_that_reproduces_its_report(tmp_path: Path) -> No
     problem = Problem("paper_section6", 3, NEAR, ("scenario.start_rpy_deg[2]=angle(-60,60)",), seed=0)
     fresh, _ = evaluate(problem, Gains.of(values), seed=report["validation"]["seed"])
     assert fresh.objective == pytest.approx(tuned["fresh_campaign"]["objective"], rel=1e-12)
-    assert {Path(f).name for f in report["figures"]} == {"histograms.png", "trajectories.png"}
+    assert {Path(f).name for f in report["figures"]} == {"tuning.png", "histograms.png", "trajectories.png"}
 
 
 def test_bad_arguments_are_one_line_and_write_nothing(tmp_path: Path) -> None:
