@@ -100,24 +100,32 @@ def _sil_direction_error(log: Path, sets: tuple[str, ...]) -> dict[str, Any]:
     """The RMS error [deg] of the direction the controller used, from the SIL log ``log``.
 
     The commands are re-run from the log (``auv-homing rerun``'s replay, with the run's ``sets``);
-    each re-run command's direction is compared with the true one at its stamp (``sim/ground_truth``),
-    farther than ``ERROR_RANGE`` from the pinger, as in the supervised run.
+    the direction of each re-run command that equals the logged one (1e-9 of the axis' range on
+    every axis) is compared with the true one at its stamp (``sim/ground_truth``), farther than
+    ``ERROR_RANGE`` from the pinger, as in the supervised run. A command the re-run does not
+    reproduce (a fix the controller received after the AHRS sample of its step) is left out and
+    counted; more than 1 % of them stops the benchmark.
     """
     with LogReader(log) as reader:
         topics = find_topics(reader)
         streams = read_streams(reader, topics, None)
     result = rerun_streams(log, topics, streams, overrides=sets)
-    worst = max(a.max_rel for a in result.axes)
-    if worst > 1e-9:
-        raise SystemExit(f"{log}: the re-run differs from the logged wrench ({worst:.2g} relative)")
+    scale = np.max(np.abs(result.logged), axis=0)
+    off = np.max(np.abs(result.recomputed - result.logged) / np.where(scale > 0, scale, 1.0), axis=1)
+    same = off <= 1e-9
+    unverified = int(np.sum(~same))
+    if unverified > 0.01 * same.size:
+        raise SystemExit(
+            f"{log}: the re-run differs from the logged wrench at {unverified} of {same.size} commands"
+        )
     truth = truth_of(load_scenario("paper_section6", list(sets)))
     poses = {round(o.stamp * 1e9): o for _, o in streams.truth}
     turn_rate = np.radians(TURN_RATE)
     err2: list[float] = []
     turn2: list[float] = []
-    for stamp, d in zip(result.stamp_s, result.d, strict=True):
+    for stamp, d, ok in zip(result.stamp_s, result.d, same, strict=True):
         pose = poses.get(round(stamp * 1e9))
-        if pose is None or not np.all(np.isfinite(d)):
+        if not ok or pose is None or not np.all(np.isfinite(d)):
             continue
         R = rot_from_quat(pose.q)
         to_pinger = truth.pinger - (pose.p + R @ truth.offset)
@@ -134,7 +142,7 @@ def _sil_direction_error(log: Path, sets: tuple[str, ...]) -> dict[str, Any]:
         "direction_error_rms_turning_deg": float(np.sqrt(np.mean(turn2))) if turn2 else float("nan"),
         "turning_commands": len(turn2),
         "compared_commands": len(err2),
-        "rerun_max_rel": worst,
+        "unverified_commands": unverified,
     }
 
 
