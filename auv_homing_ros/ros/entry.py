@@ -10,8 +10,10 @@ handler. ``python -m auv_homing_ros.ros.entry NODE [ARGS]`` does the same.
 
 from __future__ import annotations
 
-import signal
-from types import FrameType
+# _signal is the built-in module behind signal, loaded by the interpreter before any script runs:
+# importing it is a dictionary lookup, where importing signal.py searches sys.path (a stop signal
+# landed there in bench_signals).
+import _signal
 
 _noted: list[int] = []
 
@@ -20,13 +22,14 @@ def _note(signum: int, frame: FrameType | None) -> None:
     _noted.append(signum)
 
 
-for _sig in (signal.SIGINT, signal.SIGTERM):
-    signal.signal(_sig, _note)
+for _sig in (_signal.SIGINT, _signal.SIGTERM):
+    _signal.signal(_sig, _note)
 
 # The handler above goes in before anything else of the package is imported: that is the point.
 import importlib  # noqa: E402
 import sys  # noqa: E402
 from collections.abc import Callable, Sequence  # noqa: E402
+from types import FrameType  # noqa: E402
 
 from auv_homing_ros.ros import stop  # noqa: E402
 
