@@ -311,8 +311,8 @@ def tune(
 ) -> TuneResult:
     """Search the law's gains for the smallest objective of ``problem``'s campaign.
 
-    Differential evolution over :func:`search_bounds` (``popsize`` × 5 candidates per generation, at
-    most ``generations`` generations, seeded by ``seed``; the start gains are one of the first
+    Differential evolution over :func:`search_bounds` (``popsize`` × 5 candidates per generation,
+    ``generations`` generations, seeded by ``seed``; the start gains are one of the first
     candidates). ``workers`` processes (None: the usable cores) each run whole campaigns.
     """
     if generations < 1 or popsize < 1:
@@ -339,6 +339,7 @@ def tune(
             maxiter=generations,
             popsize=popsize,
             polish=False,
+            tol=0.0,  # every generation runs: the INFEASIBLE offset would look converged to rtol
             updating="deferred",
             workers=pool.map,
             callback=generation_done,

@@ -11,7 +11,8 @@ campaign scores 1000 and more). The search is differential evolution over log10 
 k31 and k32 (``--decades`` around the scenario's gains, below half the sampled-data bound).
 Then the scenario's gains, each ``--compare`` overlay and the tuned gains run a fresh campaign with
 another seed (``--validate-seed``). Written into ``--out``: ``controller_tuned.yaml`` (a controller
-parameter overlay: load it after ``config/controller.yaml``), ``tune.json`` (the report), ``tuning.png``
+parameter overlay of K1, k2, K3 and the ``saturate`` the campaigns ran with: load it after
+``config/controller.yaml``), ``tune.json`` (the report), ``tuning.png``
 (the search and the candidates) and the tuned gains' campaign figures.
 """
 
@@ -134,9 +135,11 @@ def run(args: argparse.Namespace) -> int:
         f"auv-homing tune {args.scenario}: {found.evaluations} campaigns of {args.runs} runs in "
         f"{found.wall_s:.0f} s ({found.generations} generations); tuned {found.best.describe()}"
     )
+    # The campaigns ran with the scenario's actuator clipping: the gains are tuned for it.
+    tuned_values = {**found.best.values(), "saturate": bool(problem.base().gains.saturate)}
     overlay = overlay_file(
         "controller",
-        found.best.values(),
+        tuned_values,
         f"{header}\nLoad after config/controller.yaml (later files win); tune.json has the report.",
     )
     _write_atomically(out / "controller_tuned.yaml", overlay)

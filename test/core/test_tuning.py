@@ -103,12 +103,12 @@ def test_tune_writes_an_overlay_that_reproduces_its_report(tmp_path: Path) -> No
     assert tuned["tuning_campaign"]["objective"] <= start["tuning_campaign"]["objective"]
     # the overlay holds the tuned gains and nothing else, valid for the controller node
     raw = read_parameter_file(out / "controller_tuned.yaml", "controller")
-    assert set(raw) == {"K1", "k2", "K3"}
+    assert set(raw) == {"K1", "k2", "K3", "saturate"}
     values = node_values("controller", raw, "overlay")
-    assert values == {k: tuned["gains"][k] for k in ("K1", "k2", "K3")}
+    assert values == {**{k: tuned["gains"][k] for k in ("K1", "k2", "K3")}, "saturate": False}
     # loading the overlay and running the fresh campaign again gives the reported figure
     problem = Problem("paper_section6", 3, NEAR, ("scenario.start_rpy_deg[2]=angle(-60,60)",), seed=0)
-    fresh, _ = evaluate(problem, Gains.of(values), seed=report["validation"]["seed"])
+    fresh, _ = evaluate(problem, Gains.of(values), seed=report["validation"]["seed"])  # saturate off
     assert fresh.objective == pytest.approx(tuned["fresh_campaign"]["objective"], rel=1e-12)
     assert {Path(f).name for f in report["figures"]} == {"tuning.png", "histograms.png", "trajectories.png"}
 
