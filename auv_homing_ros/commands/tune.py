@@ -94,7 +94,8 @@ def run(args: argparse.Namespace) -> int:
     problem = Problem(
         args.scenario, args.runs, tuple(args.overrides), tuple(args.vary), args.seed, args.miss_weight
     )
-    start = Gains.of(problem.base().gains)
+    base = problem.base()
+    start = Gains.of(base.gains)
     compared = {Path(f).name: _law_overlay(f, start) for f in args.compare}
     out = Path(args.out)
 
@@ -136,7 +137,7 @@ def run(args: argparse.Namespace) -> int:
         f"{found.wall_s:.0f} s ({found.generations} generations); tuned {found.best.describe()}"
     )
     # The campaigns ran with the scenario's actuator clipping: the gains are tuned for it.
-    tuned_values = {**found.best.values(), "saturate": bool(problem.base().gains.saturate)}
+    tuned_values = {**found.best.values(), "saturate": bool(base.gains.saturate)}
     overlay = overlay_file(
         "controller",
         tuned_values,
