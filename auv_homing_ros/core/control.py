@@ -22,8 +22,8 @@ from typing import Any, NamedTuple
 import numpy as np
 from numba import njit
 
-from auv_homing_ros.core.geometry import matvec3, matvec_into
-from auv_homing_ros.core.usbl import UsblModel
+from auv_homing_ros.core.geometry import matvec_into
+from auv_homing_ros.core.usbl import UsblModel, direction_of
 from auv_homing_ros.core.vec import (
     Mat3,
     Vec3,
@@ -316,7 +316,7 @@ def law(
     """
     Vd = gains.desired_speed
     v_c = sub(v, v_r) if gains.use_current else (0.0, 0.0, 0.0)
-    d = neg(matvec3(usbl.P, tdoa))  # d = −H_Q⁻¹ H_Rᵀ Δ = −P Δ
+    d = direction_of(usbl.P, tdoa)  # d = −H_Q⁻¹ H_Rᵀ Δ = −P Δ
     z2 = v_r[0] - Vd
     K1 = vec3(gains.K1)
 
@@ -341,8 +341,9 @@ def law(
 
     # Error variables and Lyapunov functions.
     matvec_into(z1, usbl.H_R, d_d)
+    inv_Vp = 1.0 / usbl.Vp  # one division, not M
     for i in range(z1.shape[0]):
-        z1[i] = tdoa[i] + z1[i] / usbl.Vp  # z1 = Δ + H_R d_d / Vp
+        z1[i] = tdoa[i] + z1[i] * inv_Vp  # z1 = Δ + H_R d_d / Vp
     # P z1 = P Δ + P H_R d_d / Vp = d_d − d, because P H_R = H_Q⁻¹ H_Rᵀ H_R = Vp I (exact algebra;
     # saves a 3×M product on every evaluation; a test checks it against P @ z1).
     Pz1 = sub(d_d, d)

@@ -10,6 +10,9 @@ from typing import Any, NamedTuple
 import numpy as np
 from numba import njit
 
+from auv_homing_ros.core.geometry import matvec3
+from auv_homing_ros.core.vec import Vec3, div, neg, norm, vec3
+
 __all__ = [
     "UsblArray",
     "UsblGeometryError",
@@ -17,12 +20,15 @@ __all__ = [
     "arrival_times",
     "arrival_times_into",
     "direction_from_tdoa",
+    "direction_of",
     "pair_indices",
+    "plane_wave_into",
     "plane_wave_tdoa",
     "semi_spherical_array",
     "tdoa_from_arrivals",
     "tdoa_from_arrivals_into",
     "tdoa_from_direction",
+    "tdoa_from_direction_into",
     "tetrahedral_array",
 ]
 
@@ -169,28 +175,56 @@ class UsblArray:
 
 
 @njit(cache=True, error_model="numpy")
+def tdoa_from_direction_into(out: np.ndarray, H_R: np.ndarray, Vp: float, d: Any) -> None:
+    """Eq. (4) into ``out`` (M,): Δ = −H_R d / Vp [s].
+
+    ``H_R`` (M×3) [m], ``Vp`` [m/s], ``d`` (3,) body frame (an array or a :data:`~.vec.Vec3`).
+    """
+    inv_Vp = 1.0 / Vp  # one division, not M
+    for i in range(H_R.shape[0]):
+        out[i] = -(H_R[i, 0] * d[0] + H_R[i, 1] * d[1] + H_R[i, 2] * d[2]) * inv_Vp
+
+
+@njit(cache=True, error_model="numpy")
 def tdoa_from_direction(H_R: np.ndarray, Vp: float, d: np.ndarray) -> np.ndarray:
-    """Eq. (4): Δ = −H_R d / Vp. ``H_R`` (M×3) [m], ``Vp`` [m/s], ``d`` (3,) body frame → Δ (M,) [s]."""
-    return -(H_R @ d) / Vp
+    """:func:`tdoa_from_direction_into` a new array: Δ (M,) [s]."""
+    out = np.empty(H_R.shape[0])
+    tdoa_from_direction_into(out, H_R, Vp, d)
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def direction_of(P: np.ndarray, tdoa: np.ndarray) -> Vec3:
+    """D = −H_Q⁻¹ H_Rᵀ Δ = −P Δ with ``P = H_Q⁻¹ H_Rᵀ`` (3×M); Δ (M,) [s] → d, body frame."""
+    return neg(matvec3(P, tdoa))
 
 
 @njit(cache=True, error_model="numpy")
 def direction_from_tdoa(P: np.ndarray, tdoa: np.ndarray) -> np.ndarray:
-    """D = −H_Q⁻¹ H_Rᵀ Δ = −P Δ with ``P = H_Q⁻¹ H_Rᵀ`` (3×M); Δ (M,) [s] → d (3,), body frame."""
-    return -(P @ tdoa)
+    """:func:`direction_of` as an array (3,)."""
+    return np.array(direction_of(P, tdoa))
+
+
+@njit(cache=True, error_model="numpy")
+def plane_wave_into(out: np.ndarray, H_R: np.ndarray, Vp: float, d_hat: Vec3) -> Vec3:
+    """The law's input from one fitted ping: ``Δ_eq = −H_R d / Vp`` into ``out`` (M,) [s], d = d̂/‖d̂‖ out.
+
+    ``d̂`` is a least-squares direction (``−P Δ``, or a robust fit's), ``‖d̂‖ > 0``; ``H_R`` (M×3)
+    [m], ``Vp`` [m/s]. ``Δ_eq`` is the exact plane wave of the unit direction, so that the law's
+    ``−P Δ_eq`` is ``d`` itself (``P H_R = Vp I``): every path feeds the law this (the convention is
+    stated in :mod:`auv_homing_ros.core.control`).
+    """
+    d = div(d_hat, norm(d_hat))
+    tdoa_from_direction_into(out, H_R, Vp, d)
+    return d
 
 
 @njit(cache=True, error_model="numpy")
 def plane_wave_tdoa(H_R: np.ndarray, Vp: float, d_hat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The law's input from one fitted ping: ``(d, Δ_eq)`` with ``d = d̂/‖d̂‖`` and ``Δ_eq = −H_R d / Vp``.
-
-    ``d̂`` (3,) is a least-squares direction (``−P Δ``, or a robust fit's), ``‖d̂‖ > 0``; ``H_R`` (M×3)
-    [m], ``Vp`` [m/s]. ``Δ_eq`` (M,) [s] is the exact plane wave of the unit direction, so that the
-    law's ``−P Δ_eq`` is ``d`` itself (``P H_R = Vp I``): every path feeds the law this (the
-    convention is stated in :mod:`auv_homing_ros.core.control`).
-    """
-    d = d_hat / np.sqrt(np.sum(d_hat * d_hat))
-    return d, tdoa_from_direction(H_R, Vp, d)
+    """:func:`plane_wave_into` of arrays: ``(d (3,), Δ_eq (M,))``."""
+    out = np.empty(H_R.shape[0])
+    d = plane_wave_into(out, H_R, Vp, vec3(d_hat))
+    return np.array(d), out
 
 
 @njit(cache=True, error_model="numpy")

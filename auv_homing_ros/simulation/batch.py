@@ -154,7 +154,9 @@ class BatchBuffers(NamedTuple):
     R_ping: np.ndarray  # (B, 3, 3)|
     tau: np.ndarray  # (B, 3)    |
     z1: np.ndarray  # (B, M)     |
-    aux: np.ndarray  # (B, 8)   /
+    aux: np.ndarray  # (B, 8)    |
+    toa: np.ndarray  # (B, N)    | scratch
+    work: np.ndarray  # (B, M)  /  scratch
     rng: np.ndarray  # (B, _RNG_STATE_BYTES) each run's generator state
     summary: np.ndarray  # (B, len(SUMMARY_FIELDS))
     traj: np.ndarray  # (B, cap, 4) decimated t, x, y, z
@@ -162,7 +164,7 @@ class BatchBuffers(NamedTuple):
 
 
 @njit(cache=True, error_model="numpy")
-def _allocate(x0: np.ndarray, m: int, n_traj_cap: int) -> BatchBuffers:
+def _allocate(x0: np.ndarray, n: int, m: int, n_traj_cap: int) -> BatchBuffers:
     b = x0.shape[0]
     R_ping = np.zeros((b, 3, 3))
     for i in range(b):
@@ -176,6 +178,8 @@ def _allocate(x0: np.ndarray, m: int, n_traj_cap: int) -> BatchBuffers:
         np.zeros((b, 3)),
         np.zeros((b, m)),
         np.zeros((b, 8)),
+        np.zeros((b, n)),
+        np.zeros((b, m)),
         np.zeros((b, _RNG_STATE_BYTES), dtype=np.uint8),
         np.empty((b, len(SUMMARY_FIELDS))),
         np.full((b, n_traj_cap, 4), np.nan),
@@ -187,7 +191,7 @@ def _allocate(x0: np.ndarray, m: int, n_traj_cap: int) -> BatchBuffers:
 def _unpack(buf: BatchBuffers) -> tuple[np.ndarray, ...]:
     """The fields of ``buf`` as a plain tuple (see :func:`_advance_run`)."""
     return (
-        buf.x, buf.tdoa, buf.meas, buf.d_ping, buf.R_ping, buf.tau, buf.z1, buf.aux,
+        buf.x, buf.tdoa, buf.meas, buf.d_ping, buf.R_ping, buf.tau, buf.z1, buf.aux, buf.toa, buf.work,
         buf.rng, buf.summary, buf.traj, buf.n_traj,
     )  # fmt: skip
 
@@ -195,7 +199,10 @@ def _unpack(buf: BatchBuffers) -> tuple[np.ndarray, ...]:
 @njit(cache=True, error_model="numpy")
 def _held(buf: BatchBuffers, i: int) -> Held:
     """Run ``i``'s holds as the :class:`~.closed_loop.Held` the shared step updates (views)."""
-    return Held(buf.tdoa[i], buf.meas[i], buf.d_ping[i], buf.R_ping[i], buf.tau[i], buf.z1[i], buf.aux[i])
+    return Held(
+        buf.tdoa[i], buf.meas[i], buf.d_ping[i], buf.R_ping[i], buf.tau[i], buf.z1[i], buf.aux[i],
+        buf.toa[i], buf.work[i],
+    )  # fmt: skip
 
 
 @njit(cache=True, error_model="numpy")
@@ -277,7 +284,7 @@ def _run_batch_serial(
     sweep_steps: int,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """All runs of the batch, one sweep of ``sweep_steps`` steps at a time, runs in order."""
-    buf = _allocate(x0, truths[0].pairs.shape[0], n_traj_cap)
+    buf = _allocate(x0, truths[0].receivers.shape[0], truths[0].pairs.shape[0], n_traj_cap)
     k_max = _start_all(buf, truths, usbls, cfgs)
     arrays = _unpack(buf)
     alive = np.ones(x0.shape[0], dtype=np.bool_)
@@ -306,7 +313,7 @@ def _run_batch_parallel(
     sweep_steps: int,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """As :func:`_run_batch_serial`, the runs of each sweep spread over numba's threads (``prange``)."""
-    buf = _allocate(x0, truths[0].pairs.shape[0], n_traj_cap)
+    buf = _allocate(x0, truths[0].receivers.shape[0], truths[0].pairs.shape[0], n_traj_cap)
     k_max = _start_all(buf, truths, usbls, cfgs)
     arrays = _unpack(buf)
     alive = np.ones(x0.shape[0], dtype=np.bool_)

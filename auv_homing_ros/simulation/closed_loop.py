@@ -35,17 +35,17 @@ from typing import Any, NamedTuple
 import numpy as np
 from numba import njit
 
-from auv_homing_ros.core.between_pings import rotated_tdoa
+from auv_homing_ros.core.between_pings import rotated_tdoa_into
 from auv_homing_ros.core.control import ControlGains, law
 from auv_homing_ros.core.geometry import quat_rate, quat_unit, rot_from_quat, rotation, rpy_from_rot
 from auv_homing_ros.core.usbl import (
     UsblModel,
     arrival_times_into,
-    direction_from_tdoa,
-    plane_wave_tdoa,
+    direction_of,
+    plane_wave_into,
     tdoa_from_arrivals_into,
 )
-from auv_homing_ros.core.vec import Quat, Vec3, add, mat_t_vec, mat_vec, norm, scale, sub, vec3
+from auv_homing_ros.core.vec import Quat, Vec3, add, dot, mat3, mat_t_vec, mat_vec, norm, scale, sub, vec3
 from auv_homing_ros.core.vehicle import VehicleParams, accelerations
 from auv_homing_ros.simulation.schedule import SensorSchedule, sensors_due
 
@@ -69,6 +69,8 @@ __all__ = [
     "advance",
     "finish",
     "first_ping",
+    "measure_tdoa",
+    "measure_tdoa_into",
     "new_held",
     "new_summary",
     "note_command",
@@ -164,6 +166,10 @@ class Held(NamedTuple):
     """(M,) z1 of the last law evaluation [s]."""
     aux: np.ndarray
     """(8,) z2, z3 (2), V1, V3 and the direction d = −PΔ (3) of the last law evaluation."""
+    toa: np.ndarray
+    """(N,) scratch: a ping's arrival times [s]."""
+    work: np.ndarray
+    """(M,) scratch: a ping's measured Δ, then (rotate between pings) the law's rotated input [s]."""
 
 
 #: Columns of the log matrix returned by :func:`run_closed_loop`, in order.
@@ -310,25 +316,38 @@ def array_centre(x: np.ndarray, offset: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True, error_model="numpy")
-def measure_tdoa(x: np.ndarray, truth: SimTruth, noise_std: float, quantization: float) -> np.ndarray:
-    """One ping: spherical-wave arrivals at the true pose, timing noise and quantization → Δ [s]."""
+def measure_tdoa_into(
+    out: np.ndarray, t: np.ndarray, x: np.ndarray, truth: SimTruth, noise_std: float, quantization: float
+) -> None:
+    """One ping into ``out`` (M,): Δ [s] of the arrivals ``t`` (N,) at the true pose, noised, quantized.
+
+    The spherical-wave arrivals, then timing noise and quantization per hydrophone.
+    """
     p, q, _, _ = state_of(x)
-    t = np.empty(truth.receivers.shape[0])
     arrival_times_into(t, truth.receivers, truth.offset, p, rotation(q), truth.pinger, truth.sound_speed)
     for i in range(t.shape[0]):
         if noise_std > 0.0:
             t[i] = t[i] + noise_std * np.random.standard_normal()
         if quantization > 0.0:
             t[i] = np.round(t[i] / quantization) * quantization
-    out = np.empty(truth.pairs.shape[0])
     tdoa_from_arrivals_into(out, t, truth.pairs)
+
+
+@njit(cache=True, error_model="numpy")
+def measure_tdoa(x: np.ndarray, truth: SimTruth, noise_std: float, quantization: float) -> np.ndarray:
+    """:func:`measure_tdoa_into` a new array: Δ (M,) [s]."""
+    out = np.empty(truth.pairs.shape[0])
+    measure_tdoa_into(out, np.empty(truth.receivers.shape[0]), x, truth, noise_std, quantization)
     return out
 
 
 @njit(cache=True, error_model="numpy")
-def new_held(m: int) -> Held:
-    """Zeroed hold buffers for an array of ``m`` TDOA pairs."""
-    return Held(np.zeros(m), np.zeros(9), np.zeros(3), np.eye(3), np.zeros(3), np.zeros(m), np.zeros(8))
+def new_held(n: int, m: int) -> Held:
+    """Zeroed hold buffers for an array of ``n`` receivers and ``m`` TDOA pairs."""
+    return Held(
+        np.zeros(m), np.zeros(9), np.zeros(3), np.eye(3), np.zeros(3), np.zeros(m), np.zeros(8),
+        np.zeros(n), np.zeros(m),
+    )  # fmt: skip
 
 
 @njit(cache=True, error_model="numpy")
@@ -339,11 +358,12 @@ def _take_ping(x: np.ndarray, truth: SimTruth, usbl: UsblModel, cfg: SimSettings
     (:func:`~auv_homing_ros.core.usbl.plane_wave_tdoa`), as the usbl_driver publishes it. A ping
     without a direction (d̂ = 0) is dropped, as the ping check rejects it.
     """
-    d_hat = direction_from_tdoa(usbl.P, measure_tdoa(x, truth, cfg.toa_noise_std, cfg.toa_quantization))
-    if np.sum(d_hat * d_hat) > 0.0:
-        d, tdoa = plane_wave_tdoa(usbl.H_R, usbl.Vp, d_hat)
-        held.tdoa[:] = tdoa
-        held.d_ping[:] = d
+    measure_tdoa_into(held.work, held.toa, x, truth, cfg.toa_noise_std, cfg.toa_quantization)
+    d_hat = direction_of(usbl.P, held.work)
+    if dot(d_hat, d_hat) > 0.0:
+        d = plane_wave_into(held.tdoa, usbl.H_R, usbl.Vp, d_hat)
+        for a in range(3):
+            held.d_ping[a] = d[a]
         R = rotation(state_of(x)[1])
         for a in range(3):
             for b in range(3):
@@ -397,7 +417,8 @@ def sense_and_control(
         for a in range(3):
             meas[6 + a] += cfg.gyro_noise_std * np.random.standard_normal()
     if cfg.between_pings == BETWEEN_PINGS_ROTATE:
-        tdoa = rotated_tdoa(held.d_ping, held.R_ping, np.array(R), usbl.H_R, usbl.Vp)
+        rotated_tdoa_into(held.work, held.d_ping, held.R_ping, R, usbl.H_R, usbl.Vp)
+        tdoa = held.work
     else:
         tdoa = held.tdoa
     v, v_r, omega = (meas[0], meas[1], meas[2]), (meas[3], meas[4], meas[5]), (meas[6], meas[7], meas[8])
@@ -491,11 +512,12 @@ def run_closed_loop(
     """
     m = truth.pairs.shape[0]
     n_log = cfg.n_steps // cfg.log_every + 2
-    log = np.full((n_log, len(LOG_FIELDS)), np.nan)
-    z1_log = np.full((n_log, m), np.nan)
+    # Rows past n_logged are never read; np.empty leaves their pages untouched (z1_log is the larger).
+    log = np.empty((n_log, len(LOG_FIELDS)))
+    z1_log = np.empty((n_log, m))
 
     x = x0.copy()
-    held = new_held(m)
+    held = new_held(truth.receivers.shape[0], m)
     first_ping(x, truth, usbl, cfg, held)
     s = new_summary()
     n_logged = 0
@@ -512,7 +534,9 @@ def run_closed_loop(
             row[1:4] = x[0:3]
             row[4:8] = x[3:7]
             row[8:11] = rpy_from_rot(R_true)
-            row[11:14] = x[7:10] + R_true.T @ truth.v_c_I
+            v_c = mat_t_vec(mat3(R_true), vec3(truth.v_c_I))  # the current in the body frame
+            for a in range(3):
+                row[11 + a] = x[7 + a] + v_c[a]
             row[14:17] = x[7:10]
             row[17:20] = x[10:13]
             row[20:23] = held.tau
