@@ -32,6 +32,8 @@ from typing import Any
 
 REPO = Path(__file__).resolve().parents[1]
 EXIT_LIMIT_S = 10.0
+#: Time [s] a process that did not stop gets to print its stacks after SIGABRT.
+ABORT_WAIT_S = 5.0
 DELAY_S = (0.1, 3.0)
 NODES = ("usbl_driver", "controller", "simulator", "recorder", "player")
 EXECUTORS = ("single", "events")
@@ -47,6 +49,7 @@ def _env(domain: int) -> dict[str, str]:
     env.pop("ROS_LOCALHOST_ONLY", None)
     env.setdefault("AMENT_PREFIX_PATH", sys.prefix)
     env["PYTHONUNBUFFERED"] = "1"
+    env["PYTHONFAULTHANDLER"] = "1"  # stacks on a crash, or on the SIGABRT sent to a hung process
     return env
 
 
@@ -122,7 +125,13 @@ def cycle(
             status = proc.wait(timeout=EXIT_LIMIT_S)
             exit_s: float | None = time.monotonic() - t0
         except subprocess.TimeoutExpired:
-            proc.kill()  # our own child, by pid
+            # SIGABRT first: faulthandler (on from the interpreter's start, PYTHONFAULTHANDLER) prints
+            # every thread's stack, which says where the process hung; then our own child, by pid.
+            proc.send_signal(signal.SIGABRT)
+            try:
+                proc.wait(timeout=ABORT_WAIT_S)
+            except subprocess.TimeoutExpired:
+                proc.kill()
             status, exit_s = proc.wait(), None
         out.seek(0)
         text = out.read()
@@ -142,7 +151,7 @@ def cycle(
         "crash": crash,
         "where": where(text),
         "ok": ok,
-        "output": "" if ok else text[-1500:],
+        "output": "" if ok else text[-6000:],
     }
 
 
@@ -257,7 +266,10 @@ def main(argv: list[str] | None = None) -> int:
             f"{s['signal_status']:8}  {len(s['other_status']):5}  {s['not_gone']:8}  {s['crash']:5}  "
             f"{s['max_exit_s']:7.2f} s  {s['traceback_in_package']} / {s['traceback_in_start_up']}"
         )
-    failed = [r for r in rows if not r["ok"]]
+    # The cycles that say most first: not gone within the limit, then a traceback in the package.
+    failed = sorted(
+        (r for r in rows if not r["ok"]), key=lambda r: (r["exit_s"] is not None, r["where"] != "package")
+    )
     for r in failed[:10]:
         print(
             f"\nFAILED {r['node']} {r['executor']} {r['signal']} after {r['delay_s']:.2f} s: "
