@@ -207,12 +207,12 @@ def direction_from_tdoa(P: np.ndarray, tdoa: np.ndarray) -> np.ndarray:
 
 @njit(cache=True, error_model="numpy")
 def plane_wave_into(out: np.ndarray, H_R: np.ndarray, Vp: float, d_hat: Vec3) -> Vec3:
-    """The law's input from one fitted ping: ``Δ_eq = −H_R d / Vp`` into ``out`` (M,) [s], d = d̂/‖d̂‖ out.
+    """The law's input from one fitted ping: ``Δ_eq = −H_R d / Vp`` into ``out`` (M,) [s].
 
-    ``d̂`` is a least-squares direction (``−P Δ``, or a robust fit's), ``‖d̂‖ > 0``; ``H_R`` (M×3)
-    [m], ``Vp`` [m/s]. ``Δ_eq`` is the exact plane wave of the unit direction, so that the law's
-    ``−P Δ_eq`` is ``d`` itself (``P H_R = Vp I``): every path feeds the law this (the convention is
-    stated in :mod:`auv_homing_ros.core.control`).
+    Returns the unit direction d = d̂/‖d̂‖. ``d̂`` is a least-squares direction (``−P Δ``, or a
+    robust fit's), ``‖d̂‖ > 0``; ``H_R`` (M×3) [m], ``Vp`` [m/s]. ``Δ_eq`` is the exact plane wave
+    of the unit direction, so that the law's ``−P Δ_eq`` is ``d`` itself (``P H_R = Vp I``): every
+    path feeds the law this (the convention is stated in :mod:`auv_homing_ros.core.control`).
     """
     d = div(d_hat, norm(d_hat))
     tdoa_from_direction_into(out, H_R, Vp, d)
