@@ -42,6 +42,9 @@ EXTERNAL_SCRIPTS = {
     "sustained ping rate",
     "benchmarks/bench_inputs.py": "direction inputs: latency compensation on against off (commercial USBL, "
     "1 deg, 1 Hz, 0.3 s); 200-start Monte Carlo of the TDOA source against the direction source",
+    "benchmarks/bench_tune.py": "auv-homing tune on the paper scenario from any heading in currents up to "
+    "1 m/s: the tuned gains against the paper's and config/controller_robust.yaml on a fresh campaign; "
+    "the search's wall time",
     "benchmarks/bench_signals.py": "stop requests: 200 start, run 0.1-3 s, SIGINT cycles and 200 with "
     "SIGTERM for each of the five nodes: gone within 10 s with status 0 (or the signal's before start-up), "
     "no traceback or crash; the default executor against EventsExecutor",
