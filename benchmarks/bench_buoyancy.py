@@ -26,6 +26,7 @@ import time
 from typing import Any
 
 import numpy as np
+from suite.external import print_figures
 
 from auv_homing_ros.settings.scenario import Scenario, load_scenario
 from auv_homing_ros.simulation.run import inputs_of, simulate_inputs
@@ -89,10 +90,7 @@ def main(argv: list[str] | None = None) -> int:
             f"{r['w_r_at_miss']:+8.3f}"
         )
     figures = verdicts(rows, radius)
-    for f in figures:
-        if "met" in f:
-            print(f"{'met' if f['met'] else 'NOT met':>8}  {f['name']}: {f['note']}")
-    print("BENCH_JSON " + json.dumps({"figures": figures}))
+    print_figures(figures)
     return 0
 
 

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import bisect
-import json
 import math
 import os
 import random
@@ -37,6 +36,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from suite.external import print_figures
 
 REPO = Path(__file__).resolve().parents[1]
 RESUME_TARGET_S = 2.0
@@ -674,12 +674,7 @@ def report(
         }
     )
     print("\ntargets:")
-    for f in figures:
-        if "met" in f:
-            shown = f"{f['median']:.3g}" if isinstance(f["median"], float) else str(f["median"])
-            verdict = "met" if f["met"] else "NOT MET"
-            print(f"  {verdict:>7}  {f['name']}: {shown} {f.get('unit', '')} (target {f['target']})")
-    print("BENCH_JSON " + json.dumps({"figures": figures}))
+    print_figures(figures)
 
 
 if __name__ == "__main__":

@@ -30,6 +30,8 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+from suite.external import print_figures
+
 from auv_homing_ros.core.sampling import LIMIT, sampling_margins
 from auv_homing_ros.settings.scenario import Scenario, load_scenario
 from auv_homing_ros.simulation.run import inputs_of, settings_of, simulate_inputs
@@ -179,10 +181,7 @@ def main(argv: list[str] | None = None) -> int:
         f"arrives at {arr_good * 1000:.0f} ms, not at {arr_bad * 1000:.0f} ms"
     )
     figures = verdicts(every, (home_good, home_bad), (arr_good, arr_bad), K3, damped_T)
-    for f in figures:
-        if "met" in f:
-            print(f"{'met' if f['met'] else 'NOT met':>8}  {f['name']}: {f['note']}")
-    print("BENCH_JSON " + json.dumps({"figures": figures}))
+    print_figures(figures)
     return 0
 
 

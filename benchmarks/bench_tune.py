@@ -25,6 +25,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from suite.external import print_figures
+
 REPO = Path(__file__).resolve().parents[1]
 VARY = ("scenario.start_rpy_deg[2]=angle()", "scenario.current=ball(1.0)")
 SETS = ("scenario.duration=1800", "controller.saturate=true")
@@ -108,10 +110,7 @@ def main(argv: list[str] | None = None) -> int:
             raise SystemExit(f"auv-homing tune failed with status {proc.returncode} (its output is above)")
         report = json.loads((out / "tune.json").read_text())
     found = figures(report, wall)
-    for f in found:
-        if "met" in f:
-            print(f"{'met' if f['met'] else 'NOT met':>8}  {f['name']}: {f['median']:.4f} ({f['note']})")
-    print("BENCH_JSON " + json.dumps({"figures": found}))
+    print_figures(found)
     return 0
 
 

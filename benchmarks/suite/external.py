@@ -15,6 +15,7 @@ __all__ = [
     "EXTERNAL_TIMEOUTS_S",
     "carry_forward",
     "parse_bench_output",
+    "print_figures",
     "run_external",
     "select_scripts",
 ]
@@ -52,6 +53,18 @@ EXTERNAL_SCRIPTS = {
 #: Scripts that need more than run_external's default time (400 supervised runs and two SIL runs;
 #: 3,600 node starts).
 EXTERNAL_TIMEOUTS_S = {"benchmarks/bench_inputs.py": 7200.0, "benchmarks/bench_signals.py": 7200.0}
+
+
+def print_figures(figures: list[dict[str, Any]]) -> None:
+    """A script's last output: each figure with a target as met or NOT met, then the
+    ``BENCH_JSON {...}`` line :func:`parse_bench_output` reads."""
+    for f in figures:
+        if "met" in f:
+            value = f"{f['median']:.4g}" if isinstance(f.get("median"), float) else str(f.get("median"))
+            note = f"; {f['note']}" if f.get("note") else ""
+            verdict = "met" if f["met"] else "NOT met"
+            print(f"{verdict:>8}  {f['name']}: {value} {f.get('unit', '')} (target {f.get('target')}){note}")
+    print("BENCH_JSON " + json.dumps({"figures": figures}))
 
 
 def parse_bench_output(stdout: str) -> list[dict[str, Any]] | None:
