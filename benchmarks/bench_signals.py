@@ -40,6 +40,8 @@ EXECUTORS = ("single", "events")
 SIGNALS = {"SIGINT": signal.SIGINT, "SIGTERM": signal.SIGTERM}
 #: Output that a clean stop never prints.
 CRASH_MARKS = ("Traceback (most recent call last)", "Fatal Python error", "Segmentation fault", "core dumped")
+#: faulthandler's report of the SIGABRT a node that did not stop in time gets.
+ABORTED = "Fatal Python error: Aborted"
 #: The first domain of the cycles; node kind k uses ``DOMAIN_BASE + k``.
 DOMAIN_BASE = 170
 
@@ -85,13 +87,16 @@ def _argv(node: str, executor: str, work: Path, cycle: int) -> list[str]:
 
 
 def where(text: str) -> str:
-    """Where a traceback was raised: ``package`` when a frame is in the package's modules, else
-    ``start-up`` (the interpreter's own start-up: ``site``, or the console script's import line before
-    the package's first statement ran); empty without a traceback."""
+    """Where a traceback was raised: ``package`` when a statement of the package's modules raised it,
+    else ``start-up`` (the interpreter's own start-up: ``site``, the console script's import line or
+    a module being loaded before the package's first statement ran); empty without a traceback. A
+    hung node's stacks after the SIGABRT it got are not a traceback of the cycle."""
+    text = text.split(ABORTED)[0]  # what a hung node printed before the SIGABRT sent to it
     if CRASH_MARKS[0] not in text and CRASH_MARKS[1] not in text:
         return ""
     frames = [line for line in text.splitlines() if line.lstrip().startswith('File "')]
-    return "package" if any("/auv_homing_ros/" in f for f in frames) else "start-up"
+    # Line 0: the module was being loaded, before its first statement ran.
+    return "package" if any("/auv_homing_ros/" in f and ", line 0," not in f for f in frames) else "start-up"
 
 
 def clean(status: int, exit_s: float | None, exited_before_signal: bool, crash: list[str], sig: int) -> bool:

@@ -149,6 +149,38 @@ def test_a_signal_cycle_is_clean_only_when_gone_in_time_with_a_stop_status() -> 
     assert not bench.clean(0, 0.4, False, ["Traceback (most recent call last)"], sigint)
 
 
+def test_a_traceback_is_the_packages_only_when_a_statement_of_the_package_raised_it() -> None:
+    """Outputs of bench_signals cycles (shortened): start-up tracebacks, a hung node's abort, a
+    KeyboardInterrupt while the entry module was being loaded, and one raised in the package."""
+    bench = _script("bench_signals")
+    swallowed_then_hung = (
+        "Exception ignored in: <function _get_module_lock.<locals>.cb at 0x7f5b>\n"
+        "Traceback (most recent call last):\n"
+        '  File "<frozen importlib._bootstrap>", line 207, in cb\n'
+        "KeyboardInterrupt: \n"
+        "[INFO] [controller]: state: waiting\n"
+        "Fatal Python error: Aborted\n\n"
+        "Current thread 0x00007f5b (most recent call first):\n"
+        '  File "/work/main/auv_homing_ros/ros/process.py", line 128 in spin_until_stopped\n'
+    )
+    loading_entry = (
+        "Traceback (most recent call last):\n"
+        '  File "/venv/bin/controller", line 3, in <module>\n'
+        "    from auv_homing_ros.ros.entry import controller\n"
+        '  File "/work/main/auv_homing_ros/ros/entry.py", line 0, in <module>\n'
+        "KeyboardInterrupt\n"
+    )
+    raised_in_package = (
+        "Traceback (most recent call last):\n"
+        '  File "/work/main/auv_homing_ros/ros/process.py", line 240, in run_node\n'
+        "KeyboardInterrupt\n"
+    )
+    assert bench.where(swallowed_then_hung) == "start-up"
+    assert bench.where(loading_entry) == "start-up"
+    assert bench.where(raised_in_package) == "package"
+    assert bench.where("[INFO] [controller]: stopped by SIGINT\n") == ""
+
+
 def test_carry_forward_fills_only_not_selected_scripts_and_marks_their_origin() -> None:
     not_selected = "not measured (not selected: this run's `--scripts` left it out)"
     fig = {"name": "cycles clean", "median": 200, "target": "all", "met": True}
