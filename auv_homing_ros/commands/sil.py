@@ -195,17 +195,23 @@ class SilRun:
 
 
 @contextmanager
-def _sigterm_as_interrupt() -> Iterator[None]:
-    """Treat SIGTERM like Ctrl-C while the run is going, so the ``finally`` stops the nodes."""
+def _stop_signals_as_interrupt() -> Iterator[None]:
+    """Treat SIGINT and SIGTERM as Ctrl-C while the run is going, so the ``finally`` stops the nodes.
+
+    SIGINT even when the runner was started with it ignored (``&`` in a script): Python keeps an
+    inherited SIG_IGN, and the runner would go on while the nodes it started stop on SIGINT in any
+    case (:func:`auv_homing_ros.ros.stop.install`).
+    """
 
     def handler(signum: int, frame: object) -> None:
         raise KeyboardInterrupt
 
-    previous = signal.signal(signal.SIGTERM, handler)
+    previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for sig, old in previous.items():
+            signal.signal(sig, old)
 
 
 def _wait_for_log(node: NodeProcess, text: str, timeout: float) -> None:
@@ -301,7 +307,7 @@ def run_sil(args: SilOptions) -> dict[str, Any]:
         launches = sil_nodes(args, workdir)
         run = SilRun(domain, workdir)
         try:
-            with _sigterm_as_interrupt():
+            with _stop_signals_as_interrupt():
                 for launch in launches:
                     node = run.start(launch.executable, Path(launch.parameters[0]))
                     if launch.name == "recorder":  # it must see the run from its start

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from ros_processes import NodeProcess, ProcessLauncher, RosProbe
+from ros_processes import NodeProcess, ProcessLauncher, RosProbe, venv_executable
 
 from auv_homing_ros.interfaces import conversions as conv
 from auv_homing_ros.interfaces import topics
@@ -146,6 +146,20 @@ def test_no_node_left_after_sigint(launcher: ProcessLauncher, probe: RosProbe) -
     assert sil.wait_exit(timeout=60.0) == 130, sil.output
     assert "interrupted" in sil.output
     assert not [name for name, pid in pids.items() if _alive(pid)], "node processes left after Ctrl-C"
+
+
+def test_a_runner_started_with_sigint_ignored_still_stops_on_it(launcher: ProcessLauncher) -> None:
+    """A script's ``auv-homing sil ... &`` inherits SIGINT ignored; SIGINT to its pid still stops the run."""
+    sil = launcher.start_command(
+        ["/bin/sh", "-c", f"trap '' INT; exec {venv_executable('auv-homing')} sil paper_section6 "
+         f"--domain-id {_domain()}"],
+        name="sil_sigint_ignored",
+    )  # fmt: skip
+    pids = _node_pids(sil)
+    sil.wait_for_line(r"sil: t = .* controller homing", timeout=120.0)  # the loop is running
+    sil.proc.send_signal(signal.SIGINT)
+    assert sil.wait_exit(timeout=60.0) == 130, sil.output
+    assert not [name for name, pid in pids.items() if _alive(pid)], "node processes left after SIGINT"
 
 
 def test_record_writes_an_mcap_file(launcher: ProcessLauncher, tmp_path: Path) -> None:
