@@ -355,7 +355,7 @@ def _take_ping(x: np.ndarray, truth: SimTruth, usbl: UsblModel, cfg: SimSettings
     """Measure a ping at the true pose; keep the law's input from it, its direction and the attitude.
 
     The input is Δ_eq of the unit least-squares direction
-    (:func:`~auv_homing_ros.core.usbl.plane_wave_tdoa`), as the usbl_driver publishes it. A ping
+    (:func:`~auv_homing_ros.core.usbl.plane_wave_into`), as the usbl_driver publishes it. A ping
     without a direction (d̂ = 0) is dropped, as the ping check rejects it.
     """
     measure_tdoa_into(held.work, held.toa, x, truth, cfg.toa_noise_std, cfg.toa_quantization)
