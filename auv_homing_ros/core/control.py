@@ -22,8 +22,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numba import njit
 
-from auv_homing_ros.core.geometry import matvec_into
-from auv_homing_ros.core.usbl import UsblModel, direction_of
+from auv_homing_ros.core.usbl import UsblModel, direction_of, tdoa_from_direction_into
 from auv_homing_ros.core.vec import (
     Mat3,
     Vec3,
@@ -60,6 +59,7 @@ __all__ = [
     "homing_law",
     "law",
     "law_name",
+    "law_of_direction",
     "omega_c",
     "omega_d_dot",
     "omega_d_rate",
@@ -314,9 +314,30 @@ def law(
     With ``gains.heave_compensation`` (beyond the paper) d_d, ω_d, ω̇_d and the cross term of (13)
     come from :func:`compensation`; everything else is the same.
     """
+    d = direction_of(usbl.P, tdoa)  # d = −H_Q⁻¹ H_Rᵀ Δ = −P Δ
+    return law_of_direction(z1, tdoa, d, v, v_r, omega, R, usbl, veh, gains)
+
+
+@njit(cache=True, error_model="numpy")
+def law_of_direction(
+    z1: np.ndarray,
+    tdoa: np.ndarray,
+    d: Vec3,
+    v: Vec3,
+    v_r: Vec3,
+    omega: Vec3,
+    R: Mat3,
+    usbl: UsblModel,
+    veh: VehicleParams,
+    gains: ControlGains,
+) -> LawTerms:
+    """:func:`law` given the direction ``d`` = −P Δ of its input ``tdoa`` (3,), body frame.
+
+    For a caller that has d already: the simulation, whose input Δ_eq is the plane wave of a unit
+    direction, so that −P Δ_eq is that direction (P H_R = Vp I) and the fit need not be repeated.
+    """
     Vd = gains.desired_speed
     v_c = sub(v, v_r) if gains.use_current else (0.0, 0.0, 0.0)
-    d = direction_of(usbl.P, tdoa)  # d = −H_Q⁻¹ H_Rᵀ Δ = −P Δ
     z2 = v_r[0] - Vd
     K1 = vec3(gains.K1)
 
@@ -340,10 +361,9 @@ def law(
         wd_dot = omega_d_rate(d, v_c, omega, Vd, K1)
 
     # Error variables and Lyapunov functions.
-    matvec_into(z1, usbl.H_R, d_d)
-    inv_Vp = 1.0 / usbl.Vp  # one division, not M
+    tdoa_from_direction_into(z1, usbl.H_R, usbl.Vp, d_d)  # eq. (4) of d_d: −H_R d_d / Vp
     for i in range(z1.shape[0]):
-        z1[i] = tdoa[i] + z1[i] * inv_Vp  # z1 = Δ + H_R d_d / Vp
+        z1[i] = tdoa[i] - z1[i]  # z1 = Δ + H_R d_d / Vp
     # P z1 = P Δ + P H_R d_d / Vp = d_d − d, because P H_R = H_Q⁻¹ H_Rᵀ H_R = Vp I (exact algebra;
     # saves a 3×M product on every evaluation; a test checks it against P @ z1).
     Pz1 = sub(d_d, d)

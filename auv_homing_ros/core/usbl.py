@@ -17,10 +17,12 @@ __all__ = [
     "UsblArray",
     "UsblGeometryError",
     "UsblModel",
+    "arrival_fit",
     "arrival_times",
     "arrival_times_into",
     "direction_from_tdoa",
     "direction_of",
+    "direction_of_arrivals",
     "pair_indices",
     "plane_wave_into",
     "plane_wave_tdoa",
@@ -197,6 +199,44 @@ def tdoa_from_direction(H_R: np.ndarray, Vp: float, d: np.ndarray) -> np.ndarray
 def direction_of(P: np.ndarray, tdoa: np.ndarray) -> Vec3:
     """D = −H_Q⁻¹ H_Rᵀ Δ = −P Δ with ``P = H_Q⁻¹ H_Rᵀ`` (3×M); Δ (M,) [s] → d, body frame."""
     return neg(matvec3(P, tdoa))
+
+
+@njit(cache=True, error_model="numpy")
+def arrival_fit(P: np.ndarray, pairs: np.ndarray, n: int) -> np.ndarray:
+    """W = P T (3×N) [1/s]: the fit −P Δ of :func:`direction_of` applied to the arrival times.
+
+    Δ = T t is linear in the arrivals t (N,) (row k of T is +1 at receiver i and −1 at j for the
+    pair (i, j) = ``pairs[k]``), so −P Δ = −W t, with 3×N products instead of M differences and a
+    3×M product. ``P`` (3×M) [1/s], ``pairs`` (M×2), ``n`` receivers.
+    """
+    W = np.zeros((3, n))
+    for k in range(pairs.shape[0]):
+        i, j = pairs[k, 0], pairs[k, 1]
+        for a in range(3):
+            W[a, i] += P[a, k]
+            W[a, j] -= P[a, k]
+    return W
+
+
+@njit(cache=True, error_model="numpy")
+def direction_of_arrivals(W: np.ndarray, t: np.ndarray) -> Vec3:
+    """D = −P Δ of the arrival times ``t`` (N,) [s] themselves, ``W`` = :func:`arrival_fit` (3×N).
+
+    The rows of W sum to zero (T maps equal arrivals to Δ = 0), so −W t = −W (t − t₀): the times
+    are taken relative to the first arrival: t_i − t₀ is exact in floating point wherever the pair
+    differences are (times within a factor two), and keeps the sum at the magnitude of Δ, not of
+    the times of flight.
+    """
+    t0 = t[0]
+    acc0 = 0.0
+    acc1 = 0.0
+    acc2 = 0.0
+    for i in range(1, t.shape[0]):
+        dt = t[i] - t0
+        acc0 += W[0, i] * dt
+        acc1 += W[1, i] * dt
+        acc2 += W[2, i] * dt
+    return -acc0, -acc1, -acc2
 
 
 @njit(cache=True, error_model="numpy")

@@ -156,7 +156,8 @@ class BatchBuffers(NamedTuple):
     z1: np.ndarray  # (B, M)     |
     aux: np.ndarray  # (B, 8)    |
     toa: np.ndarray  # (B, N)    | scratch
-    work: np.ndarray  # (B, M)  /  scratch
+    work: np.ndarray  # (B, M)   | scratch
+    fit: np.ndarray  # (B, 3, N) /
     rng: np.ndarray  # (B, _RNG_STATE_BYTES) each run's generator state
     summary: np.ndarray  # (B, len(SUMMARY_FIELDS))
     traj: np.ndarray  # (B, cap, 4) decimated t, x, y, z
@@ -180,6 +181,7 @@ def _allocate(x0: np.ndarray, n: int, m: int, n_traj_cap: int) -> BatchBuffers:
         np.zeros((b, 8)),
         np.zeros((b, n)),
         np.zeros((b, m)),
+        np.zeros((b, 3, n)),
         np.zeros((b, _RNG_STATE_BYTES), dtype=np.uint8),
         np.empty((b, len(SUMMARY_FIELDS))),
         np.full((b, n_traj_cap, 4), np.nan),
@@ -192,7 +194,7 @@ def _unpack(buf: BatchBuffers) -> tuple[np.ndarray, ...]:
     """The fields of ``buf`` as a plain tuple (see :func:`_advance_run`)."""
     return (
         buf.x, buf.tdoa, buf.meas, buf.d_ping, buf.R_ping, buf.tau, buf.z1, buf.aux, buf.toa, buf.work,
-        buf.rng, buf.summary, buf.traj, buf.n_traj,
+        buf.fit, buf.rng, buf.summary, buf.traj, buf.n_traj,
     )  # fmt: skip
 
 
@@ -201,7 +203,7 @@ def _held(buf: BatchBuffers, i: int) -> Held:
     """Run ``i``'s holds as the :class:`~.closed_loop.Held` the shared step updates (views)."""
     return Held(
         buf.tdoa[i], buf.meas[i], buf.d_ping[i], buf.R_ping[i], buf.tau[i], buf.z1[i], buf.aux[i],
-        buf.toa[i], buf.work[i],
+        buf.toa[i], buf.work[i], buf.fit[i],
     )  # fmt: skip
 
 

@@ -36,12 +36,13 @@ import numpy as np
 from numba import njit
 
 from auv_homing_ros.core.between_pings import rotated_tdoa_into
-from auv_homing_ros.core.control import ControlGains, law
+from auv_homing_ros.core.control import ControlGains, law_of_direction
 from auv_homing_ros.core.geometry import quat_rate, quat_unit, rot_from_quat, rotation, rpy_from_rot
 from auv_homing_ros.core.usbl import (
     UsblModel,
+    arrival_fit,
     arrival_times_into,
-    direction_of,
+    direction_of_arrivals,
     plane_wave_into,
     tdoa_from_arrivals_into,
 )
@@ -69,6 +70,7 @@ __all__ = [
     "advance",
     "finish",
     "first_ping",
+    "measure_arrivals_into",
     "measure_tdoa",
     "measure_tdoa_into",
     "new_held",
@@ -169,7 +171,9 @@ class Held(NamedTuple):
     toa: np.ndarray
     """(N,) scratch: a ping's arrival times [s]."""
     work: np.ndarray
-    """(M,) scratch: a ping's measured Δ, then (rotate between pings) the law's rotated input [s]."""
+    """(M,) scratch: (rotate between pings) the law's rotated input [s]."""
+    fit: np.ndarray
+    """(3, N) the ping fit −P Δ as a map of the arrival times (:func:`~.usbl.arrival_fit`) [1/s]."""
 
 
 #: Columns of the log matrix returned by :func:`run_closed_loop`, in order.
@@ -316,12 +320,13 @@ def array_centre(x: np.ndarray, offset: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True, error_model="numpy")
-def measure_tdoa_into(
-    out: np.ndarray, t: np.ndarray, x: np.ndarray, truth: SimTruth, noise_std: float, quantization: float
+def measure_arrivals_into(
+    t: np.ndarray, x: np.ndarray, truth: SimTruth, noise_std: float, quantization: float
 ) -> None:
-    """One ping into ``out`` (M,): Δ [s] of the arrivals ``t`` (N,) at the true pose, noised, quantized.
+    """One ping's arrival times into ``t`` (N,) [s]: spherical waves at the true pose, noised, quantized.
 
-    The spherical-wave arrivals, then timing noise and quantization per hydrophone.
+    Timing noise (standard deviation ``noise_std`` [s]) and quantization (step ``quantization``
+    [s], 0: none) per hydrophone.
     """
     p, q, _, _ = state_of(x)
     arrival_times_into(t, truth.receivers, truth.offset, p, rotation(q), truth.pinger, truth.sound_speed)
@@ -330,6 +335,14 @@ def measure_tdoa_into(
             t[i] = t[i] + noise_std * np.random.standard_normal()
         if quantization > 0.0:
             t[i] = np.round(t[i] / quantization) * quantization
+
+
+@njit(cache=True, error_model="numpy")
+def measure_tdoa_into(
+    out: np.ndarray, t: np.ndarray, x: np.ndarray, truth: SimTruth, noise_std: float, quantization: float
+) -> None:
+    """One ping into ``out`` (M,): Δ [s] of the arrivals ``t`` (N,) of :func:`measure_arrivals_into`."""
+    measure_arrivals_into(t, x, truth, noise_std, quantization)
     tdoa_from_arrivals_into(out, t, truth.pairs)
 
 
@@ -346,7 +359,7 @@ def new_held(n: int, m: int) -> Held:
     """Zeroed hold buffers for an array of ``n`` receivers and ``m`` TDOA pairs."""
     return Held(
         np.zeros(m), np.zeros(9), np.zeros(3), np.eye(3), np.zeros(3), np.zeros(m), np.zeros(8),
-        np.zeros(n), np.zeros(m),
+        np.zeros(n), np.zeros(m), np.zeros((3, n)),
     )  # fmt: skip
 
 
@@ -355,11 +368,12 @@ def _take_ping(x: np.ndarray, truth: SimTruth, usbl: UsblModel, cfg: SimSettings
     """Measure a ping at the true pose; keep the law's input from it, its direction and the attitude.
 
     The input is Δ_eq of the unit least-squares direction
-    (:func:`~auv_homing_ros.core.usbl.plane_wave_into`), as the usbl_driver publishes it. A ping
-    without a direction (d̂ = 0) is dropped, as the ping check rejects it.
+    (:func:`~auv_homing_ros.core.usbl.plane_wave_into`), as the usbl_driver publishes it; the
+    least-squares direction −P Δ comes from the arrival times through ``held.fit``. A ping without
+    a direction (d̂ = 0) is dropped, as the ping check rejects it.
     """
-    measure_tdoa_into(held.work, held.toa, x, truth, cfg.toa_noise_std, cfg.toa_quantization)
-    d_hat = direction_of(usbl.P, held.work)
+    measure_arrivals_into(held.toa, x, truth, cfg.toa_noise_std, cfg.toa_quantization)
+    d_hat = direction_of_arrivals(held.fit, held.toa)
     if dot(d_hat, d_hat) > 0.0:
         d = plane_wave_into(held.tdoa, usbl.H_R, usbl.Vp, d_hat)
         for a in range(3):
@@ -372,8 +386,9 @@ def _take_ping(x: np.ndarray, truth: SimTruth, usbl: UsblModel, cfg: SimSettings
 
 @njit(cache=True, error_model="numpy")
 def first_ping(x: np.ndarray, truth: SimTruth, usbl: UsblModel, cfg: SimSettings, held: Held) -> None:
-    """Seed the run's random numbers with ``cfg.seed`` and take the ping the law starts from (t = 0)."""
+    """Seed the random numbers with ``cfg.seed``, fill ``held.fit``, take the ping at t = 0."""
     np.random.seed(cfg.seed)
+    held.fit[:] = arrival_fit(usbl.P, truth.pairs, truth.receivers.shape[0])
     _take_ping(x, truth, usbl, cfg, held)
 
 
@@ -416,13 +431,16 @@ def sense_and_control(
     if cfg.gyro_noise_std > 0.0:
         for a in range(3):
             meas[6 + a] += cfg.gyro_noise_std * np.random.standard_normal()
+    # The law's input and its direction −P Δ: Δ_eq of a unit direction gives that direction back
+    # (P H_R = Vp I), so the law is handed it instead of fitting Δ_eq again.
     if cfg.between_pings == BETWEEN_PINGS_ROTATE:
-        rotated_tdoa_into(held.work, held.d_ping, held.R_ping, R, usbl.H_R, usbl.Vp)
+        d_in = rotated_tdoa_into(held.work, held.d_ping, held.R_ping, R, usbl.H_R, usbl.Vp)
         tdoa = held.work
     else:
+        d_in = vec3(held.d_ping)
         tdoa = held.tdoa
     v, v_r, omega = (meas[0], meas[1], meas[2]), (meas[3], meas[4], meas[5]), (meas[6], meas[7], meas[8])
-    tau, z2, z3, V1, V3, _, d, _ = law(held.z1, tdoa, v, v_r, omega, R, usbl, veh, gains)
+    tau, z2, z3, V1, V3, _, d, _ = law_of_direction(held.z1, tdoa, d_in, v, v_r, omega, R, usbl, veh, gains)
     aux = (z2, z3[0], z3[1], V1, V3, d[0], d[1], d[2])
     for a in range(3):
         held.tau[a] = tau[a]

@@ -7,8 +7,21 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from auv_homing_ros.core.control import ControlGains, HomingController, homing_law, omega_d_dot
-from auv_homing_ros.core.geometry import quat_derivative, quat_normalize, rot_from_quat, rot_from_rpy
+from auv_homing_ros.core.control import (
+    ControlGains,
+    HomingController,
+    homing_law,
+    law,
+    law_of_direction,
+    omega_d_dot,
+)
+from auv_homing_ros.core.geometry import (
+    quat_derivative,
+    quat_normalize,
+    rot_from_quat,
+    rot_from_rpy,
+    rotation,
+)
 from auv_homing_ros.core.usbl import UsblArray, semi_spherical_array
 from auv_homing_ros.core.vehicle import VehicleParams, vehicle_accelerations
 from auv_homing_ros.settings.files import load_vehicle
@@ -57,6 +70,24 @@ def test_P_z1_identity() -> None:
         )
         np.testing.assert_allclose(MODEL.P @ out.z1, out.d_d - out.d, atol=1e-12)
         assert pytest.approx(0.5 * np.sum((out.d - out.d_d) ** 2), rel=1e-12) == out.V1
+
+
+def test_law_of_direction_is_the_law_given_its_fit() -> None:
+    """law(Δ) and law_of_direction(Δ, d = −P Δ) give the same terms, bit for bit."""
+    rng = np.random.default_rng(2)
+    for _ in range(20):
+        tdoa = ARRAY.tdoa_from_direction(rng.normal(size=3)) + 1e-7 * rng.normal(size=MODEL.P.shape[1])
+        d = tuple(-(MODEL.P @ tdoa))
+        v, v_r, omega = tuple(rng.normal(size=3)), (2.0, 0.1, 0.0), tuple(0.1 * rng.normal(size=3))
+        R = rotation(tuple(quat_normalize(rng.normal(size=4))))
+        z1_a, z1_b = np.zeros(MODEL.P.shape[1]), np.zeros(MODEL.P.shape[1])
+        a = law(z1_a, tdoa, v, v_r, omega, R, MODEL, VEHICLE, gains())
+        d_fit = a[6]
+        np.testing.assert_allclose(d_fit, d, rtol=1e-12, atol=1e-15)
+        b = law_of_direction(z1_b, tdoa, d_fit, v, v_r, omega, R, MODEL, VEHICLE, gains())
+        for x, y in zip(a, b, strict=True):
+            np.testing.assert_array_equal(np.asarray(x), np.asarray(y))
+        np.testing.assert_array_equal(z1_a, z1_b)
 
 
 @settings(max_examples=200, deadline=None)

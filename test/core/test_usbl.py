@@ -10,7 +10,9 @@ from hypothesis import strategies as st
 from auv_homing_ros.core.usbl import (
     UsblArray,
     UsblGeometryError,
+    arrival_fit,
     arrival_times,
+    direction_of_arrivals,
     pair_indices,
     semi_spherical_array,
     tdoa_from_arrivals,
@@ -61,6 +63,22 @@ def test_direction_round_trip(receivers: np.ndarray, d: np.ndarray) -> None:
     # The paper's Δ1 = t1 − t2 sign convention: the receiver nearer the source hears it first.
     i, j = a.pairs[0]
     assert np.sign(tdoa[0]) == pytest.approx(-np.sign(np.dot(d, receivers[i] - receivers[j])))
+
+
+@settings(max_examples=200, deadline=None)
+@given(receivers=arrays(), d=unit_vectors(), t0=st.floats(0.0, 2.0), noise=st.floats(0.0, 1e-5))
+def test_arrival_fit_is_the_fit_of_the_pair_differences(
+    receivers: np.ndarray, d: np.ndarray, t0: float, noise: float
+) -> None:
+    """−W t (W = P T) equals −P Δ of the same arrivals, to rounding, for any times of flight."""
+    a = UsblArray.create(receivers, (0.0, 0.0, 0.0), 1500.0)
+    rng = np.random.default_rng(len(receivers))
+    t = t0 - receivers @ d / 1500.0 + noise * rng.standard_normal(len(receivers))
+    W = arrival_fit(a.model.P, a.pairs, len(receivers))
+    assert W.shape == (3, len(receivers))
+    np.testing.assert_allclose(W.sum(axis=1), 0.0, atol=1e-9 * np.abs(W).max())
+    expected = a.direction_from_tdoa(tdoa_from_arrivals(t, a.pairs))
+    np.testing.assert_allclose(direction_of_arrivals(W, t), expected, rtol=1e-9, atol=1e-12)
 
 
 @settings(max_examples=100, deadline=None)
