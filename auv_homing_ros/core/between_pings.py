@@ -33,14 +33,9 @@ def rotate_direction(d_ping: np.ndarray, R_ping: np.ndarray, R_now: np.ndarray) 
 @njit(cache=True, error_model="numpy")
 def rotated_tdoa_into(
     out: np.ndarray, d_ping: Any, R_ping: np.ndarray, R_now: Mat3, H_R: np.ndarray, Vp: float
-) -> Vec3:
-    """Δ_eq = −H_R (R_nowᵀ R_ping d_ping) / Vp into ``out`` (M,) [s]; returns the rotated direction.
-
-    (:func:`rotated_direction`.)
-    """
-    d_now = rotated_direction(d_ping, R_ping, R_now)
-    tdoa_from_direction_into(out, H_R, Vp, d_now)
-    return d_now
+) -> None:
+    """Δ_eq = −H_R (R_nowᵀ R_ping d_ping) / Vp into ``out`` (M,) [s] (:func:`rotated_direction`)."""
+    tdoa_from_direction_into(out, H_R, Vp, rotated_direction(d_ping, R_ping, R_now))
 
 
 @njit(cache=True, error_model="numpy")

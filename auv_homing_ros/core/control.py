@@ -65,6 +65,7 @@ __all__ = [
     "omega_d_rate",
     "water_acceleration",
     "water_rate",
+    "z1_into",
 ]
 
 _E1 = (1.0, 0.0, 0.0)
@@ -315,26 +316,29 @@ def law(
     come from :func:`compensation`; everything else is the same.
     """
     d = direction_of(usbl.P, tdoa)  # d = −H_Q⁻¹ H_Rᵀ Δ = −P Δ
-    return law_of_direction(z1, tdoa, d, v, v_r, omega, R, usbl, veh, gains)
+    terms = law_of_direction(d, v, v_r, omega, R, veh, gains)
+    z1_into(z1, tdoa, terms[7], usbl)
+    return terms
+
+
+@njit(cache=True, error_model="numpy")
+def z1_into(z1: np.ndarray, tdoa: np.ndarray, d_d: Vec3, usbl: UsblModel) -> None:
+    """The error variable z1 = Δ + H_R d_d / Vp (M,) [s] into ``z1``; Δ ``tdoa`` (M,) [s], ``d_d`` body."""
+    tdoa_from_direction_into(z1, usbl.H_R, usbl.Vp, d_d)  # eq. (4) of d_d: −H_R d_d / Vp
+    for i in range(z1.shape[0]):
+        z1[i] = tdoa[i] - z1[i]
 
 
 @njit(cache=True, error_model="numpy")
 def law_of_direction(
-    z1: np.ndarray,
-    tdoa: np.ndarray,
-    d: Vec3,
-    v: Vec3,
-    v_r: Vec3,
-    omega: Vec3,
-    R: Mat3,
-    usbl: UsblModel,
-    veh: VehicleParams,
-    gains: ControlGains,
+    d: Vec3, v: Vec3, v_r: Vec3, omega: Vec3, R: Mat3, veh: VehicleParams, gains: ControlGains
 ) -> LawTerms:
-    """:func:`law` given the direction ``d`` = −P Δ of its input ``tdoa`` (3,), body frame.
+    """:func:`law` given the direction ``d`` = −P Δ of its input (3,), body frame; z1 is not formed.
 
-    For a caller that has d already: the simulation, whose input Δ_eq is the plane wave of a unit
-    direction, so that −P Δ_eq is that direction (P H_R = Vp I) and the fit need not be repeated.
+    The law needs z1 only as P z1 = d_d − d (below), so this is all of it but the M-vector z1
+    itself, which :func:`z1_into` gives from Δ and the returned d_d. For a caller that has d
+    already: the simulation, whose input Δ_eq is the plane wave of a unit direction, so that −P Δ_eq
+    is that direction (P H_R = Vp I), and which needs z1 only on the steps it logs.
     """
     Vd = gains.desired_speed
     v_c = sub(v, v_r) if gains.use_current else (0.0, 0.0, 0.0)
@@ -360,10 +364,7 @@ def law_of_direction(
         omega_d = neg(mul(K1, grad))
         wd_dot = omega_d_rate(d, v_c, omega, Vd, K1)
 
-    # Error variables and Lyapunov functions.
-    tdoa_from_direction_into(z1, usbl.H_R, usbl.Vp, d_d)  # eq. (4) of d_d: −H_R d_d / Vp
-    for i in range(z1.shape[0]):
-        z1[i] = tdoa[i] - z1[i]  # z1 = Δ + H_R d_d / Vp
+    # Error variables and Lyapunov functions. z1 = Δ + H_R d_d / Vp (:func:`z1_into`) enters only as
     # P z1 = P Δ + P H_R d_d / Vp = d_d − d, because P H_R = H_Q⁻¹ H_Rᵀ H_R = Vp I (exact algebra;
     # saves a 3×M product on every evaluation; a test checks it against P @ z1).
     Pz1 = sub(d_d, d)

@@ -148,13 +148,12 @@ class BatchBuffers(NamedTuple):
     """Every run's state and holds, with a leading batch axis (B)."""
 
     x: np.ndarray  # (B, 13) plant state [p, q, v_r, ω]
-    tdoa: np.ndarray  # (B, M)  \
-    meas: np.ndarray  # (B, 9)   |
+    meas: np.ndarray  # (B, 9)  \
     d_ping: np.ndarray  # (B, 3)  | per run, the fields of sim.Held
     R_ping: np.ndarray  # (B, 3, 3)|
     tau: np.ndarray  # (B, 3)    |
-    z1: np.ndarray  # (B, M)     |
     aux: np.ndarray  # (B, 8)    |
+    d_d: np.ndarray  # (B, 3)    |
     toa: np.ndarray  # (B, N)    | scratch
     work: np.ndarray  # (B, M)   | scratch
     fit: np.ndarray  # (B, 3, N) /
@@ -172,13 +171,12 @@ def _allocate(x0: np.ndarray, n: int, m: int, n_traj_cap: int) -> BatchBuffers:
         R_ping[i] = np.eye(3)
     return BatchBuffers(
         x0.copy(),
-        np.zeros((b, m)),
         np.zeros((b, 9)),
         np.zeros((b, 3)),
         R_ping,
         np.zeros((b, 3)),
-        np.zeros((b, m)),
         np.zeros((b, 8)),
+        np.zeros((b, 3)),
         np.zeros((b, n)),
         np.zeros((b, m)),
         np.zeros((b, 3, n)),
@@ -193,8 +191,8 @@ def _allocate(x0: np.ndarray, n: int, m: int, n_traj_cap: int) -> BatchBuffers:
 def _unpack(buf: BatchBuffers) -> tuple[np.ndarray, ...]:
     """The fields of ``buf`` as a plain tuple (see :func:`_advance_run`)."""
     return (
-        buf.x, buf.tdoa, buf.meas, buf.d_ping, buf.R_ping, buf.tau, buf.z1, buf.aux, buf.toa, buf.work,
-        buf.fit, buf.rng, buf.summary, buf.traj, buf.n_traj,
+        buf.x, buf.meas, buf.d_ping, buf.R_ping, buf.tau, buf.aux, buf.d_d, buf.toa, buf.work, buf.fit,
+        buf.rng, buf.summary, buf.traj, buf.n_traj,
     )  # fmt: skip
 
 
@@ -202,8 +200,8 @@ def _unpack(buf: BatchBuffers) -> tuple[np.ndarray, ...]:
 def _held(buf: BatchBuffers, i: int) -> Held:
     """Run ``i``'s holds as the :class:`~.closed_loop.Held` the shared step updates (views)."""
     return Held(
-        buf.tdoa[i], buf.meas[i], buf.d_ping[i], buf.R_ping[i], buf.tau[i], buf.z1[i], buf.aux[i],
-        buf.toa[i], buf.work[i], buf.fit[i],
+        buf.meas[i], buf.d_ping[i], buf.R_ping[i], buf.tau[i], buf.aux[i], buf.d_d[i], buf.toa[i],
+        buf.work[i], buf.fit[i],
     )  # fmt: skip
 
 

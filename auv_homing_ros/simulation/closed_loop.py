@@ -35,18 +35,31 @@ from typing import Any, NamedTuple
 import numpy as np
 from numba import njit
 
-from auv_homing_ros.core.between_pings import rotated_tdoa_into
-from auv_homing_ros.core.control import ControlGains, law_of_direction
+from auv_homing_ros.core.between_pings import rotated_direction
+from auv_homing_ros.core.control import ControlGains, law_of_direction, z1_into
 from auv_homing_ros.core.geometry import quat_rate, quat_unit, rot_from_quat, rotation, rpy_from_rot
 from auv_homing_ros.core.usbl import (
     UsblModel,
     arrival_fit,
     arrival_times_into,
     direction_of_arrivals,
-    plane_wave_into,
     tdoa_from_arrivals_into,
+    tdoa_from_direction_into,
 )
-from auv_homing_ros.core.vec import Quat, Vec3, add, dot, mat3, mat_t_vec, mat_vec, norm, scale, sub, vec3
+from auv_homing_ros.core.vec import (
+    Quat,
+    Vec3,
+    add,
+    div,
+    dot,
+    mat3,
+    mat_t_vec,
+    mat_vec,
+    norm,
+    scale,
+    sub,
+    vec3,
+)
 from auv_homing_ros.core.vehicle import VehicleParams, accelerations
 from auv_homing_ros.simulation.schedule import SensorSchedule, sensors_due
 
@@ -70,6 +83,7 @@ __all__ = [
     "advance",
     "finish",
     "first_ping",
+    "law_input_z1_into",
     "measure_arrivals_into",
     "measure_tdoa",
     "measure_tdoa_into",
@@ -147,15 +161,13 @@ STOP_AT_OVERFLIGHT = 1
 #: Between pings the law gets the last ping's Δ, held (zero-order hold).
 BETWEEN_PINGS_HOLD = 0
 #: Between pings the law gets Δ_eq = −H_R R_nowᵀ R_ping d_ping / Vp: the last ping's unit direction
-#: rotated by the attitude change since that ping (:func:`~.between_pings.rotated_tdoa`).
+#: rotated by the attitude change since that ping (:func:`~.between_pings.rotated_direction`).
 BETWEEN_PINGS_ROTATE = 1
 
 
 class Held(NamedTuple):
     """What a run holds between samples (arrays updated in place by :func:`sense_and_control`)."""
 
-    tdoa: np.ndarray
-    """(M,) the law's input from the last ping: Δ_eq of its unit direction [s]."""
     meas: np.ndarray
     """(9,) the last DVL and AHRS samples: v over ground, v_r through water [m/s], ω [rad/s], body."""
     d_ping: np.ndarray
@@ -164,14 +176,14 @@ class Held(NamedTuple):
     """(3, 3) the attitude at the last ping."""
     tau: np.ndarray
     """(3,) the command [N, N·m, N·m], held until the next AHRS sample."""
-    z1: np.ndarray
-    """(M,) z1 of the last law evaluation [s]."""
     aux: np.ndarray
     """(8,) z2, z3 (2), V1, V3 and the direction d = −PΔ (3) of the last law evaluation."""
+    d_d: np.ndarray
+    """(3,) the desired direction d_d of the last law evaluation, body frame (for its z1)."""
     toa: np.ndarray
     """(N,) scratch: a ping's arrival times [s]."""
     work: np.ndarray
-    """(M,) scratch: (rotate between pings) the law's rotated input [s]."""
+    """(M,) scratch: the law's input Δ_eq of a logged step [s]."""
     fit: np.ndarray
     """(3, N) the ping fit −P Δ as a map of the arrival times (:func:`~.usbl.arrival_fit`) [1/s]."""
 
@@ -358,24 +370,25 @@ def measure_tdoa(x: np.ndarray, truth: SimTruth, noise_std: float, quantization:
 def new_held(n: int, m: int) -> Held:
     """Zeroed hold buffers for an array of ``n`` receivers and ``m`` TDOA pairs."""
     return Held(
-        np.zeros(m), np.zeros(9), np.zeros(3), np.eye(3), np.zeros(3), np.zeros(m), np.zeros(8),
-        np.zeros(n), np.zeros(m), np.zeros((3, n)),
+        np.zeros(9), np.zeros(3), np.eye(3), np.zeros(3), np.zeros(8), np.zeros(3), np.zeros(n),
+        np.zeros(m), np.zeros((3, n)),
     )  # fmt: skip
 
 
 @njit(cache=True, error_model="numpy")
 def _take_ping(x: np.ndarray, truth: SimTruth, usbl: UsblModel, cfg: SimSettings, held: Held) -> None:
-    """Measure a ping at the true pose; keep the law's input from it, its direction and the attitude.
+    """Measure a ping at the true pose; keep its unit direction and the attitude.
 
-    The input is Δ_eq of the unit least-squares direction
-    (:func:`~auv_homing_ros.core.usbl.plane_wave_into`), as the usbl_driver publishes it; the
-    least-squares direction −P Δ comes from the arrival times through ``held.fit``. A ping without
-    a direction (d̂ = 0) is dropped, as the ping check rejects it.
+    The law's input is Δ_eq of the unit least-squares direction d
+    (:func:`~auv_homing_ros.core.usbl.plane_wave_into`), as the usbl_driver publishes it; the law
+    is handed d itself (:func:`sense_and_control`). The least-squares direction −P Δ comes from the
+    arrival times through ``held.fit``. A ping without a direction (d̂ = 0) is dropped, as the ping
+    check rejects it.
     """
     measure_arrivals_into(held.toa, x, truth, cfg.toa_noise_std, cfg.toa_quantization)
     d_hat = direction_of_arrivals(held.fit, held.toa)
     if dot(d_hat, d_hat) > 0.0:
-        d = plane_wave_into(held.tdoa, usbl.H_R, usbl.Vp, d_hat)
+        d = div(d_hat, norm(d_hat))  # as plane_wave_into
         for a in range(3):
             held.d_ping[a] = d[a]
         R = rotation(state_of(x)[1])
@@ -431,22 +444,34 @@ def sense_and_control(
     if cfg.gyro_noise_std > 0.0:
         for a in range(3):
             meas[6 + a] += cfg.gyro_noise_std * np.random.standard_normal()
-    # The law's input and its direction −P Δ: Δ_eq of a unit direction gives that direction back
-    # (P H_R = Vp I), so the law is handed it instead of fitting Δ_eq again.
+    # The direction of the law's input Δ_eq (the ping's, or rotated between pings): −P Δ_eq of a
+    # unit direction is that direction (P H_R = Vp I), so the law is handed it instead of Δ_eq,
+    # which is formed only for the z1 of a logged step (law_input_z1_into).
     if cfg.between_pings == BETWEEN_PINGS_ROTATE:
-        d_in = rotated_tdoa_into(held.work, held.d_ping, held.R_ping, R, usbl.H_R, usbl.Vp)
-        tdoa = held.work
+        d_in = rotated_direction(held.d_ping, held.R_ping, R)
     else:
         d_in = vec3(held.d_ping)
-        tdoa = held.tdoa
     v, v_r, omega = (meas[0], meas[1], meas[2]), (meas[3], meas[4], meas[5]), (meas[6], meas[7], meas[8])
-    tau, z2, z3, V1, V3, _, d, _ = law_of_direction(held.z1, tdoa, d_in, v, v_r, omega, R, usbl, veh, gains)
+    tau, z2, z3, V1, V3, _, d, d_d = law_of_direction(d_in, v, v_r, omega, R, veh, gains)
     aux = (z2, z3[0], z3[1], V1, V3, d[0], d[1], d[2])
     for a in range(3):
         held.tau[a] = tau[a]
+        held.d_d[a] = d_d[a]
     for a in range(8):
         held.aux[a] = aux[a]
     return True
+
+
+@njit(cache=True, error_model="numpy")
+def law_input_z1_into(z1: np.ndarray, usbl: UsblModel, held: Held) -> None:
+    """z1 (M,) [s] of the last law evaluation into ``z1``, from its input direction and d_d.
+
+    The input is Δ_eq = −H_R d / Vp (eq. 4) of the direction d the law was handed, formed in
+    ``held.work``: the Δ a node would have been given (:func:`~.core.control.z1_into`).
+    """
+    d = (held.aux[5], held.aux[6], held.aux[7])
+    tdoa_from_direction_into(held.work, usbl.H_R, usbl.Vp, d)
+    z1_into(z1, held.work, vec3(held.d_d), usbl)
 
 
 @njit(cache=True, error_model="numpy")
@@ -561,7 +586,7 @@ def run_closed_loop(
             row[23:28] = held.aux[0:5]
             row[28] = rng
             row[29:32] = held.aux[5:8]
-            z1_log[n_logged] = held.z1
+            law_input_z1_into(z1_log[n_logged], usbl, held)
             n_logged += 1
         if end != _GOING:
             break

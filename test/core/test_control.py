@@ -14,6 +14,7 @@ from auv_homing_ros.core.control import (
     law,
     law_of_direction,
     omega_d_dot,
+    z1_into,
 )
 from auv_homing_ros.core.geometry import (
     quat_derivative,
@@ -73,7 +74,7 @@ def test_P_z1_identity() -> None:
 
 
 def test_law_of_direction_is_the_law_given_its_fit() -> None:
-    """law(Δ) and law_of_direction(Δ, d = −P Δ) give the same terms, bit for bit."""
+    """law(Δ) and law_of_direction(d = −P Δ) give the same terms, bit for bit; z1_into its z1."""
     rng = np.random.default_rng(2)
     for _ in range(20):
         tdoa = ARRAY.tdoa_from_direction(rng.normal(size=3)) + 1e-7 * rng.normal(size=MODEL.P.shape[1])
@@ -84,10 +85,12 @@ def test_law_of_direction_is_the_law_given_its_fit() -> None:
         a = law(z1_a, tdoa, v, v_r, omega, R, MODEL, VEHICLE, gains())
         d_fit = a[6]
         np.testing.assert_allclose(d_fit, d, rtol=1e-12, atol=1e-15)
-        b = law_of_direction(z1_b, tdoa, d_fit, v, v_r, omega, R, MODEL, VEHICLE, gains())
+        b = law_of_direction(d_fit, v, v_r, omega, R, VEHICLE, gains())
         for x, y in zip(a, b, strict=True):
             np.testing.assert_array_equal(np.asarray(x), np.asarray(y))
+        z1_into(z1_b, tdoa, b[7], MODEL)
         np.testing.assert_array_equal(z1_a, z1_b)
+        np.testing.assert_allclose(z1_b, tdoa + MODEL.H_R @ np.asarray(b[7]) / MODEL.Vp, rtol=0, atol=1e-15)
 
 
 @settings(max_examples=200, deadline=None)
