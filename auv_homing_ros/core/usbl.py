@@ -220,7 +220,7 @@ def arrival_fit(P: np.ndarray, pairs: np.ndarray, n: int) -> np.ndarray:
 
 @njit(cache=True, error_model="numpy")
 def direction_of_arrivals(W: np.ndarray, t: np.ndarray) -> Vec3:
-    """D = −P Δ of the arrival times ``t`` (N,) [s] themselves, ``W`` = :func:`arrival_fit` (3×N).
+    """d̂ = −P Δ of the arrival times ``t`` (N,) [s] themselves, ``W`` = :func:`arrival_fit` (3×N).
 
     The rows of W sum to zero (T maps equal arrivals to Δ = 0), so −W t = −W (t − t₀): the times
     are taken relative to the first arrival: t_i − t₀ is exact in floating point wherever the pair
