@@ -16,9 +16,10 @@
     #   [-]; in [0, 10000] (settable at runtime)
     rate: 1.0
     # wait for the wrench computed from each AHRS sample before integrating (the core simulation's
-    #   loop), and for the driver's usbl/direction of each ping it accepts before publishing the
-    #   step's AHRS sample, so that the controller sees every step's inputs in one order and a run
-    #   is reproducible; needs a controller that answers every sample, control_rate 0 (read-only)
+    #   loop), and for the driver's usbl/handled of each USBL input before publishing the step's
+    #   AHRS sample, so that the controller sees every step's inputs in one order and a run is
+    #   reproducible; needs a controller that answers every sample (control_rate 0) and a
+    #   usbl_driver with answer_inputs (read-only)
     lockstep: true
     # with lockstep: integrate each step with the wrench of the previous AHRS sample, so the
     #   controller computes while the simulator integrates (one integration step of command delay;
@@ -26,8 +27,8 @@
     #   (read-only)
     pipeline: false
     # longest wait for the command of one AHRS sample before going on with the held one (counted as
-    #   late), and for the driver's usbl/direction of one ping (counted as a late ping) [s wall]; in
-    #   [0.001, 60] (settable at runtime)
+    #   late), and for the driver's usbl/handled of one USBL input (counted as a late ping) [s
+    #   wall]; in [0.001, 60] (settable at runtime)
     lockstep_timeout: 1.0
     # also publish usbl/range (range array centre -> pinger, as a transponder's two-way travel time
     #   would give) with every ping (read-only)

@@ -44,6 +44,10 @@
     # UDP port the socket binds to (input 'udp'); 0 lets the OS pick a free one (logged and reported
     #   on /diagnostics as udp_port); an integer; in [0, 65535] (read-only)
     udp_port: 15500
+    # publish usbl/handled after each input handled (accepted or refused), after its outputs: the
+    #   lockstep SIL simulator waits for it before the step's AHRS sample (auv-homing sil sets it)
+    #   (read-only)
+    answer_inputs: false
     # frames on the ROS side: 'ned_frd' (the paper's world NED / body FRD, frame ids world_ned /
     #   base_link_frd) or 'enu_flu' (REP-103 world ENU / body FLU, world_enu / base_link); the same
     #   on every node; one of: ned_frd, enu_flu (read-only)

@@ -168,9 +168,13 @@ def write_run_files(scn: Scenario, workdir: Path, args: SilOptions) -> dict[str,
             workdir / "usbl_driver.yaml",
             "usbl_driver",
             # One ping policy: the driver checks each ping with the scenario's settings (its device and
-            # ping check), as the controller and the simulator (which waits for the driver's answer
-            # to each ping it accepts) do.
-            {**scenario_params(scn, "usbl_driver"), **common, **geometry},
+            # ping check), as the controller does; in lockstep the simulator waits for its answers.
+            {
+                **scenario_params(scn, "usbl_driver"),
+                **common,
+                **geometry,
+                "answer_inputs": not args.no_lockstep,
+            },
             extra,
         ),
         "controller": _write_params(

@@ -49,6 +49,7 @@ __all__ = [
     "USBL_ARRIVALS",
     "USBL_DIRECTION",
     "USBL_GEOMETRY",
+    "USBL_HANDLED",
     "USBL_LINES",
     "USBL_RANGE",
     "USBL_TDOA",
@@ -142,8 +143,7 @@ USBL_TDOA = Topic(
     "one accepted ping's TDOAs in the paper's pair order (1,2), (1,3), ..., (N-1,N) [s], stamped",
 )  # fmt: skip
 USBL_DIRECTION = Topic(
-    "usbl/direction", "geometry_msgs/msg/Vector3Stamped", ("usbl_driver",),
-    ("controller", "simulator", _STREAM),
+    "usbl/direction", "geometry_msgs/msg/Vector3Stamped", ("usbl_driver",), ("controller", _STREAM),
     "one accepted ping's unit direction to the pinger (array fit, body frame; or a device's fix, its frame)",
 )  # fmt: skip
 USBL_GEOMETRY = Topic(
@@ -154,6 +154,12 @@ USBL_GEOMETRY = Topic(
 USBL_RANGE = Topic(
     "usbl/range", "sensor_msgs/msg/Range", ("simulator", "usbl_driver"), ("controller", _STREAM),
     "optional range from the array centre to the pinger [m] (a transponder's two-way travel time)",
+)  # fmt: skip
+USBL_HANDLED = Topic(
+    "usbl/handled", "std_msgs/msg/Empty", ("usbl_driver",), ("simulator", _STREAM),
+    "one message per input the driver has handled, accepted or refused, after its outputs "
+    "(answer_inputs: the lockstep SIL's handshake)",
+    pub_qos=RELIABLE_QOS, sub_qos=RELIABLE_QOS,
 )  # fmt: skip
 DVL_VELOCITY = Topic(
     "dvl/velocity", "geometry_msgs/msg/TwistWithCovarianceStamped", ("simulator",), ("controller", _STREAM),
@@ -199,6 +205,7 @@ PACKAGE_TOPICS: tuple[Topic, ...] = (
     USBL_DIRECTION,
     USBL_GEOMETRY,
     USBL_RANGE,
+    USBL_HANDLED,
     DVL_VELOCITY,
     DVL_WATER_VELOCITY,
     AHRS_IMU,

@@ -42,9 +42,9 @@ Service ``~/enable`` (std_srvs/SetBool) enables and disables homing (re-enabling
 
 Input order (:mod:`auv_homing_ros.ros.input_order`). Under the wait-set executor an AHRS sample is
 handled (``sup.on_ahrs``, then the command) after every input that reached the node before it
-(``/clock``, ``usbl/tdoa``, DVL). In lockstep SIL the step's TDOA reaches the node before its AHRS
-sample (the simulator sends the sample after the driver's ``usbl/direction``, which follows
-``usbl/tdoa``), so each command has its step's ping and a recorded run re-runs exactly.
+(``/clock``, the ping, DVL). In lockstep SIL the step's ping reaches the node before its AHRS
+sample (the simulator sends the sample after the driver's ``usbl/handled``, which follows the
+driver's outputs), so each command has its step's ping and a recorded run re-runs exactly.
 
 Sampled-data bound (K·T < 2, ``core/sampling.py``). The node cannot know its sensors' rates before
 their messages arrive: at start it checks the gains against the declared ``ahrs_rate``,

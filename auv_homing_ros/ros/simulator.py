@@ -18,13 +18,12 @@ nodes run with ``use_sim_time``. ``rate`` is the real-time factor: simulation se
 second (0: as fast as the loop goes). With ``lockstep`` (the default) each AHRS sample waits for the
 wrench computed from it (matched by stamp, at most ``lockstep_timeout`` wall seconds), so the loop
 is the core simulation's — command from the sample at t_k, held over [t_k, t_k + dt] — at whatever
-speed the processes allow. In lockstep each USBL output also waits for the driver's
-``usbl/direction`` stamped with its ping (the driver publishes ``usbl/tdoa`` just before it for
-arrival times): an ``arrivals`` ping when the package's one ping check
-(:mod:`~auv_homing_ros.supervision.ping_check`, the scenario's ``controller.tdoa_*`` settings) accepts
-it, a commercial device's fix always; at most ``lockstep_timeout``, else it counts in ``late_pings``.
-That happens before the AHRS sample goes out: the controller then gets every step's inputs in one
-order, DVL, ping, AHRS, and on one clock, so a run is reproducible (``auv-homing rerun``). With
+speed the processes allow. In lockstep each USBL output also waits for the driver's answer, one
+``usbl/handled`` per input, accepted or refused, sent after the driver's outputs of it (driver
+parameter ``answer_inputs``; ``msg_docs/usbl_handled.md``), at most ``lockstep_timeout``, else it
+counts in ``late_pings``. That happens before the AHRS sample goes out: the controller then gets
+every step's inputs in one order, DVL, ping, AHRS, and on one clock, so a run is reproducible
+(``auv-homing rerun``). With
 ``pipeline`` as well, the step [t_k, t_k + dt] integrates with the command of the previous sample
 while the controller computes the command of the sample at t_k, so the two processes work at the
 same time: one integration step (``sim.dt``) of command delay. The next step's messages wait for that
@@ -36,7 +35,7 @@ Scenario. Parameter ``scenario`` (a name or a file) with the ``--set``-style ove
 Start and end. Before t = 0 the node publishes nothing but ``/diagnostics``: it waits (at most
 ``start_timeout``) until ``controller/state`` says the controller is ready (anything but
 ``waiting``: usbl/geometry verified), every subscriber of its topics and every publisher of its
-subscriptions (in lockstep ``controller/wrench`` and ``usbl/direction``) is matched, with
+subscriptions (in lockstep ``controller/wrench`` and ``usbl/handled``) is matched, with
 ``start_wait_node`` until that node subscribes to ``start_wait_topics``, then ``start_delay`` more
 (the far end of a match may lag this node's). Step 0 then publishes ``/clock`` = 0, the t = 0 samples
 once and the ping a run starts from (the core loops take it before the first step; it is
@@ -68,10 +67,10 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
-from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+from geometry_msgs.msg import WrenchStamped
 from rclpy.executors import Executor
 from rclpy.node import Node
-from std_msgs.msg import String
+from std_msgs.msg import Empty, String
 
 from auv_homing_ros.devices.usbl_lines import format_fix_line, format_usblangles_line
 from auv_homing_ros.errors import ConfigError
@@ -90,7 +89,6 @@ from auv_homing_ros.ros.sim_watch import StallWatch, write_json
 from auv_homing_ros.ros.stop import SPIN_PERIOD
 from auv_homing_ros.settings.scenario import load_scenario
 from auv_homing_ros.simulation.plant import SteppedPlant, UsblFix, json_safe
-from auv_homing_ros.supervision.ping_check import TdoaChecker, TdoaCheckParams, TdoaFit
 
 __all__ = ["SimulatorNode", "main"]
 
@@ -136,10 +134,8 @@ class SimulatorNode(Node):
         self._states_seen: list[str] = []
         self._late = 0
         self._late_pings = 0
-        self._direction_stamps: set[int] = set()  # stamps [ns] of the driver's directions not yet waited for
-        # The driver's ping check with the scenario's settings (the SIL runner gives the driver the same):
-        # in lockstep an arrivals ping waits for the driver's usbl/direction only when the driver accepts it.
-        self._ping_check = TdoaChecker(scn.array, TdoaCheckParams(scn.settings(*TdoaCheckParams.GROUPS)))
+        self._inputs_sent = 0  # lockstep: USBL inputs published, and the driver's usbl/handled answers
+        self._inputs_handled = 0
         self._phase = "waiting for the controller"
         self._watch = StallWatch(float(p["stall_gap"]))
         self._wall_start: float | None = None
@@ -159,7 +155,7 @@ class SimulatorNode(Node):
         self._wrench_sub = topics.CONTROLLER_WRENCH.create_subscription(self, wrench_in)
         # Every change: two states sent while this process was stopped arrive together on resume.
         self._state_sub = topics.CONTROLLER_STATE.create_subscription(self, self._on_state, depth=100)
-        self._direction_sub = topics.USBL_DIRECTION.create_subscription(self, self._on_direction)
+        self._handled_sub = topics.USBL_HANDLED.create_subscription(self, self._on_handled)
         # /diagnostics on sim time, as the nodes with use_sim_time stamp theirs: one clock per run.
         self._diagnostics = DiagnosticsReporter(
             self, self._report, p["diagnostics_period"], stamp=lambda: self.plant.t
@@ -191,9 +187,8 @@ class SimulatorNode(Node):
             else:
                 self._tau = tau
 
-    def _on_direction(self, msg: Vector3Stamped) -> None:
-        if self._lockstep and self._phase == "running":
-            self._direction_stamps.add(msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec)
+    def _on_handled(self, msg: Empty) -> None:
+        self._inputs_handled += 1
 
     def _on_state(self, msg: String) -> None:
         self._controller_state = conv.parse_state(msg)
@@ -296,11 +291,13 @@ class SimulatorNode(Node):
                 )
         subs = [(self._state_sub, 1)]
         if self._lockstep:
-            subs += [(self._wrench_sub, 1), (self._direction_sub, 1)]
+            subs += [(self._wrench_sub, 1), (self._handled_sub, 1)]
         for sub, least in subs:
             want = max(least, self.count_publishers(sub.topic_name))
             if sub.get_publisher_count() < want:
-                out.append(f"{sub.topic_name}: {sub.get_publisher_count()} of {want} publisher(s) matched")
+                hint = " (a usbl_driver with answer_inputs: true)" if sub is self._handled_sub else ""
+                matched = sub.get_publisher_count()
+                out.append(f"{sub.topic_name}: {matched} of {want} publisher(s) matched{hint}")
         if not self._controller_state:
             out.append("controller/state: nothing received")
         elif self._controller_state == "waiting":
@@ -330,13 +327,6 @@ class SimulatorNode(Node):
                 )
             spin_once(executor, 0.02)  # a stop request leaves the wait too
         self.get_logger().info(f"controller is {self._controller_state}: starting the simulation")
-
-    def _driver_answers(self, fix: UsblFix) -> bool:
-        """Whether the driver publishes a direction for this fix.
-
-        A device's fix, or arrivals that its ping check (with the scenario's settings) accepts.
-        """
-        return fix.arrivals is None or isinstance(self._ping_check.arrivals(fix.arrivals), TdoaFit)
 
     def _apply_pipelined(self, executor: Executor, stamp: int | None) -> None:
         """Pipeline: take the wrench answering the AHRS sample stamped ``stamp`` [ns] as τ of this step.
@@ -375,22 +365,21 @@ class SimulatorNode(Node):
         return missing
 
     def _publish_step_usbl(self, executor: Executor, fixes: list[UsblFix]) -> None:
-        """Publish the USBL outputs of this step, each followed (lockstep) by its direction.
+        """Publish the USBL outputs of this step; in lockstep each waits for the driver's answer.
 
-        In lockstep each output the driver answers (:meth:`_driver_answers`) waits, at most
-        ``lockstep_timeout``, for the driver's ``usbl/direction`` stamped with its ping.
+        The answer is one ``usbl/handled`` per input (``msg_docs/usbl_handled.md``), at most
+        ``lockstep_timeout``; else the ping counts as late and the inputs not answered yet are
+        forgotten, so that an input the driver never read costs one timeout, not one per later ping.
         """
         for fix in fixes:
             self._publish_fix(fix)
-            if self._lockstep and self._driver_answers(fix):
-                self._wait_for_direction(executor, _ns(fix.stamp))
-
-    def _wait_for_direction(self, executor: Executor, stamp: int) -> None:
-        """Wait for the driver's ``usbl/direction`` stamped ``stamp`` [ns]; else count a late ping."""
-        timeout = time.monotonic() + float(self.params["lockstep_timeout"])
-        if not self._spin_until(executor, lambda: stamp in self._direction_stamps, timeout):
-            self._late_pings += 1
-        self._direction_stamps = {s for s in self._direction_stamps if s > stamp}
+            if not self._lockstep:
+                continue
+            self._inputs_sent += 1
+            timeout = time.monotonic() + float(self.params["lockstep_timeout"])
+            if not self._spin_until(executor, lambda: self._inputs_handled >= self._inputs_sent, timeout):
+                self._late_pings += 1
+                self._inputs_sent = self._inputs_handled
 
     def _command_of_step(self, executor: Executor, t: float, first: bool) -> int | None:
         """Publish the AHRS sample at ``t`` [s] and (lockstep) wait for its wrench τ.

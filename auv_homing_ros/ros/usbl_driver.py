@@ -25,7 +25,9 @@ count grows).
 
 A bad line, message or ping never stops the node: it is counted by reason (line format:
 ``devices/usbl_lines.py``; ping: ``supervision/ping_check.py``), warned about at most once per
-``warn_period`` and reported on ``/diagnostics``; nothing is published for it.
+``warn_period`` and reported on ``/diagnostics``; nothing is published for it. With
+``answer_inputs`` every input message (accepted or refused) is followed by one ``usbl/handled``
+(the lockstep SIL's handshake).
 
 Managed node (:mod:`auv_homing_ros.ros.managed`): ``configure`` loads the array, publishes
 ``usbl/geometry`` and opens the input (subscriptions or socket); ``activate`` lets pings through;
@@ -41,7 +43,7 @@ import threading
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
-from std_msgs.msg import Float64MultiArray, String
+from std_msgs.msg import Empty, Float64MultiArray, String
 
 from auv_homing_ros.devices.usbl_lines import split_datagram
 from auv_homing_ros.errors import ConfigError
@@ -160,6 +162,7 @@ class UsblDriver(ManagedNode):
         self._tdoa_pub = topics.USBL_TDOA.create_publisher(self)
         self._direction_pub = topics.USBL_DIRECTION.create_publisher(self)
         self._range_pub = topics.USBL_RANGE.create_publisher(self)
+        self._handled_pub = topics.USBL_HANDLED.create_publisher(self) if p["answer_inputs"] else None
         self._geometry_pub.publish(conv.build_geometry(array, p["array"]))
 
         if p["input"] == "udp":
@@ -209,6 +212,7 @@ class UsblDriver(ManagedNode):
             return
         with self._lock:
             self._handle(self.intake.fix_from_message(msg))
+            self._answer()
 
     def _on_lines(self, msg: String) -> None:
         self._on_datagram(conv.parse_lines(msg))
@@ -219,6 +223,12 @@ class UsblDriver(ManagedNode):
         with self._lock:
             for line in split_datagram(data):
                 self._handle(self.intake.fix_from_line(line))
+            self._answer()
+
+    def _answer(self) -> None:
+        """``usbl/handled`` (``answer_inputs``): this input's outputs are sent (msg_docs/usbl_handled.md)."""
+        if self._handled_pub is not None:
+            self._handled_pub.publish(Empty())
 
     def _handle(self, result: Fix | Refusal) -> None:
         """Publish an accepted fix with the device's stamp, or warn why it was refused."""

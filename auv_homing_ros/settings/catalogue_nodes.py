@@ -149,6 +149,12 @@ USBL_DRIVER_SETTINGS: tuple[Setting, ...] = (
         "/diagnostics as udp_port)",
         kind="int", lo=0, hi=65535, nodes=("usbl_driver",),
     ),
+    Setting(
+        "usbl_driver", "answer_inputs", False, "",
+        "publish usbl/handled after each input handled (accepted or refused), after its outputs: the "
+        "lockstep SIL simulator waits for it before the step's AHRS sample (auv-homing sil sets it)",
+        kind="bool", nodes=("usbl_driver",),
+    ),
 )  # fmt: skip
 
 _S = ("simulator",)
@@ -173,9 +179,9 @@ SIMULATOR_SETTINGS: tuple[Setting, ...] = (
     Setting(
         "simulator", "lockstep", True, "",
         "wait for the wrench computed from each AHRS sample before integrating (the core simulation's loop), "
-        "and for the driver's usbl/direction of each ping it accepts before publishing the step's AHRS "
-        "sample, so that the controller sees every step's inputs in one order and a run is reproducible; "
-        "needs a controller that answers every sample, control_rate 0",
+        "and for the driver's usbl/handled of each USBL input before publishing the step's AHRS sample, so "
+        "that the controller sees every step's inputs in one order and a run is reproducible; needs a "
+        "controller that answers every sample (control_rate 0) and a usbl_driver with answer_inputs",
         kind="bool", nodes=_S,
     ),
     Setting(
@@ -188,7 +194,7 @@ SIMULATOR_SETTINGS: tuple[Setting, ...] = (
     Setting(
         "simulator", "lockstep_timeout", 1.0, "s wall",
         "longest wait for the command of one AHRS sample before going on with the held one (counted as "
-        "late), and for the driver's usbl/direction of one ping (counted as a late ping)",
+        "late), and for the driver's usbl/handled of one USBL input (counted as a late ping)",
         lo=0.001, hi=60.0, nodes=_S, runtime=True,
     ),
     Setting(

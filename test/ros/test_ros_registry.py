@@ -55,7 +55,7 @@ def test_live_nodes_publish_and_subscribe_what_the_topic_registry_says(
     publishers and subscriptions in the ROS graph are the registry's, no more, no fewer."""
     sim_time = {"use_sim_time": True}
     launcher.start("recorder", params={**sim_time, "output": str(tmp_path / "graph.mcap")})
-    launcher.start("usbl_driver", CONFIG / "usbl_driver.yaml", params=sim_time)
+    launcher.start("usbl_driver", CONFIG / "usbl_driver.yaml", params={**sim_time, "answer_inputs": True})
     launcher.start("controller", CONFIG / "controller.yaml", params=sim_time)
     simulator = launcher.start("simulator", CONFIG / "simulator.yaml", params={"publish_range": True})
     simulator.wait_for_line("starting the simulation", timeout=120.0)

@@ -255,7 +255,11 @@ def test_sigkill_of_the_simulator_node_gives_safe_within_the_stall_timeout(
     wrench = probe.subscribe(topics.CONTROLLER_WRENCH)
     state = probe.subscribe(topics.CONTROLLER_STATE)
     stall = 0.5
-    launcher.start("usbl_driver", params_file=CONFIG / "usbl_driver.yaml", params={"use_sim_time": True})
+    launcher.start(
+        "usbl_driver",
+        params_file=CONFIG / "usbl_driver.yaml",
+        params={"use_sim_time": True, "answer_inputs": True},
+    )
     controller = launcher.start(
         "controller",
         params_file=CONFIG / "controller.yaml",
@@ -282,7 +286,9 @@ def test_sigkill_of_the_simulator_node_gives_safe_within_the_stall_timeout(
 def test_sigterm_of_every_node_exits_cleanly(launcher: ProcessLauncher, probe: RosProbe) -> None:
     state = probe.subscribe(topics.CONTROLLER_STATE)
     driver = launcher.start(
-        "usbl_driver", params_file=CONFIG / "usbl_driver.yaml", params={"use_sim_time": True}
+        "usbl_driver",
+        params_file=CONFIG / "usbl_driver.yaml",
+        params={"use_sim_time": True, "answer_inputs": True},
     )
     controller = launcher.start(
         "controller", params_file=CONFIG / "controller.yaml", params={"use_sim_time": True}

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from ros_processes import NodeProcess, ProcessLauncher, RosProbe, venv_executable
+from ros_processes import CONFIG, NodeProcess, ProcessLauncher, RosProbe, venv_executable
 
 from auv_homing_ros.interfaces import conversions as conv
 from auv_homing_ros.interfaces import topics
@@ -92,6 +92,19 @@ def test_pipeline_needs_lockstep(launcher: ProcessLauncher) -> None:
     )
     assert sil.wait_exit(timeout=60.0) == 2, sil.output
     assert "--pipeline is a lockstep mode" in sil.output
+
+
+def test_lockstep_simulator_refuses_to_start_without_the_drivers_answers(launcher: ProcessLauncher) -> None:
+    """A usbl_driver without ``answer_inputs`` cannot serve a lockstep simulator: the simulator says
+    so within its start_timeout and exits non-zero instead of running a race."""
+    sim_time = {"use_sim_time": True}
+    launcher.start("usbl_driver", CONFIG / "usbl_driver.yaml", params=sim_time)
+    launcher.start("controller", CONFIG / "controller.yaml", params=sim_time)
+    simulator = launcher.start("simulator", CONFIG / "simulator.yaml", params={"start_timeout": 15.0})
+    assert simulator.wait_exit(timeout=90.0) != 0, simulator.output
+    assert "usbl/handled: 0 of 1 publisher(s) matched (a usbl_driver with answer_inputs: true)" in (
+        simulator.output
+    ), simulator.output
 
 
 def _sil_trajectory(launcher: ProcessLauncher, probe: RosProbe, frames: str) -> dict[int, np.ndarray]:

@@ -102,7 +102,7 @@ def test_undeclared_mounting_is_rejected_by_frame_and_reported(
     diag = probe.subscribe(topics.DIAGNOSTICS)
     state = probe.subscribe(topics.CONTROLLER_STATE, topics.LATCHED_QOS)
     sim_time = {"use_sim_time": True}
-    launcher.start("usbl_driver", CONFIG / "usbl_driver.yaml", params=sim_time)
+    launcher.start("usbl_driver", CONFIG / "usbl_driver.yaml", params={**sim_time, "answer_inputs": True})
     ctl = launcher.start(
         "controller", CONFIG / "controller.yaml", params={**sim_time, "diagnostics_period": 0.2}
     )

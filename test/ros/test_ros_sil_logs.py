@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import warnings
 from collections import Counter
 from pathlib import Path
 from typing import Any
@@ -134,23 +133,9 @@ def test_every_node_stamps_diagnostics_with_sim_time(lockstep_log: Path) -> None
         assert min(stamps) >= 0.0 and max(stamps) <= 20.0, (node, min(stamps), max(stamps))
 
 
-def _setting(items: list[str], key: str) -> str:
-    """The value of ``key`` in ``--set`` items ``KEY=VALUE``."""
-    return next(v for k, _, v in (i.partition("=") for i in items) if k == key)
-
-
-def _assert_identity(result: RerunResult, path: Path, late_fix: bool = False) -> None:
+def _assert_identity(result: RerunResult, path: Path) -> None:
     """Every command paired and equal; logged wrenches left over are the stall watchdog's after the end
-    and the controller's zero on its way out.
-
-    ``late_fix``: commands may differ at the steps where a commercial fix is delivered (ping time
-    plus ``usbl.fix_latency``, every ``usbl.ping_period``), the first of them proven by the re-run
-    to be the law without that fix. In lockstep the simulator waits for the driver's
-    ``usbl/direction`` of a fix before the step's AHRS sample, but the controller's copy of that
-    message can arrive after the sample: a race that is not fixed (issue 12; in about half the runs
-    with both cores busy, measured with this test, also before the changes of that session). A
-    difference at any other step, or a first one the re-run does not explain so, still fails.
-    """
+    and the controller's zero on its way out."""
     with LogReader(path) as log:
         logged = next(t.count for t in log.info().topics if t.topic == topics.CONTROLLER_WRENCH.fqn)
     assert result.clock.startswith("/clock")
@@ -159,17 +144,6 @@ def _assert_identity(result: RerunResult, path: Path, late_fix: bool = False) ->
     scale = np.abs(result.logged).max(axis=0)
     assert scale.min() > 0  # every axis was exercised
     differs = np.any(np.abs(result.recomputed - result.logged) > 1e-9 * scale, axis=1)
-    if late_fix and differs.any():
-        text = "\n".join(result.explanation)
-        period = float(_setting(COMMERCIAL_USBL, "usbl.ping_period"))
-        latency = float(_setting(COMMERCIAL_USBL, "usbl.fix_latency"))
-        phase = np.mod(result.stamp_s[differs] - latency, period)
-        at_fix = np.minimum(phase, period - phase) < 1e-6
-        assert at_fix.all(), (result.stamp_s[differs], text)
-        assert "the re-run gives the logged command" in text and "after the AHRS sample" in text, text
-        n = int(np.count_nonzero(differs))
-        warnings.warn(f"{n} command(s) at late commercial fixes taken out; the first: {text}", stacklevel=2)
-        return
     for axis in result.axes:
         assert axis.max_rel <= 1e-9, (axis, result.explanation)
     assert not differs.any()
@@ -203,7 +177,7 @@ def test_rerun_reproduces_a_sil_run_of_the_direction_source_with_mounted_sensors
     mounting = {k: json.loads(v) if v.startswith("[") else v for k, v in MOUNTING.items()}
     result = rerun(direction_mounted_log, overrides=overrides, params=mounting, rel_tol=1e-9)
     assert result.tdoa_source == topics.USBL_DIRECTION.name
-    _assert_identity(result, direction_mounted_log, late_fix=True)
+    _assert_identity(result, direction_mounted_log)
     undeclared = rerun(direction_mounted_log, overrides=overrides, rel_tol=1e-9)
     assert undeclared.explanation and any(a.first_divergence_s is not None for a in undeclared.axes)
 

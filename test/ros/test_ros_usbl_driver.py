@@ -185,6 +185,36 @@ def test_bad_arrivals_message_is_counted_not_fatal(launcher: ProcessLauncher, pr
     assert proc.stop() == 0, proc.output
 
 
+def test_answer_inputs_answers_every_input_accepted_or_refused(
+    launcher: ProcessLauncher, probe: RosProbe
+) -> None:
+    """With ``answer_inputs`` one ``usbl/handled`` per input message, refused ones included (the
+    lockstep SIL's handshake); without it the driver has no such publisher."""
+    plain = _start_driver(launcher)
+    assert probe.spin_until(lambda: probe.node.count_publishers(topics.USBL_TDOA.fqn) == 1, 20.0)
+    assert probe.node.count_publishers(topics.USBL_HANDLED.fqn) == 0
+    assert plain.stop() == 0, plain.output
+
+    tdoa = probe.subscribe(topics.USBL_TDOA)
+    handled = probe.subscribe(topics.USBL_HANDLED)
+    proc = _start_driver(launcher, answer_inputs=True)
+    assert probe.spin_until(lambda: probe.node.count_publishers(topics.USBL_HANDLED.fqn) == 1, 20.0)
+    pub = probe.advertise(topics.USBL_ARRIVALS)
+    good = conv.build_arrivals(_plane_wave_arrivals(np.array([0.0, 0.0, 1.0])))
+    probe.publish_until(pub, good, handled)
+    probe.spin_for(0.5)
+    accepted, answered = len(tdoa.messages), len(handled.messages)
+    assert answered == accepted > 0
+    pub.publish(conv.build_arrivals(np.zeros(3)))  # 3 arrivals for 4 hydrophones: refused
+    pub.publish(conv.build_arrivals(np.array([0.0, np.inf, 0.0, 0.0])))  # refused
+    pub.publish(good)
+    handled.wait(answered + 3)
+    tdoa.wait(accepted + 1)
+    probe.spin_for(0.5)
+    assert (len(handled.messages), len(tdoa.messages)) == (answered + 3, accepted + 1)
+    assert proc.stop() == 0, proc.output
+
+
 @pytest.mark.parametrize(
     ("params", "named"),
     [
