@@ -15,10 +15,12 @@ from auv_homing_ros.simulation.run import settings_of
 
 __all__ = ["CAMPAIGN_VARY", "campaign_figures"]
 
-#: What varies between the runs of the benchmark campaign.
+#: What varies between the runs of the benchmark campaign: issue 16's headings (±30°), currents
+#: (0.5 m/s from any horizontal direction) and timing noise.
 CAMPAIGN_VARY = (
     "usbl.toa_noise_std=loguniform(2.6e-7,5e-6)",
-    "scenario.start_rpy_deg[2]=uniform(-10,10)",
+    "scenario.start_rpy_deg[2]=uniform(-30,30)",
+    "scenario.current=circle(0.5)",
 )
 
 

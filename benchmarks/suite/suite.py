@@ -155,7 +155,7 @@ def evaluate_targets(res: dict[str, Any]) -> list[dict[str, Any]]:
 
     camp = res["campaign"]
     if "error" in camp:
-        rows.append(_row("1000-run paper-scenario campaign", "<= 60 s", camp["error"], False))
+        rows.append(_row("1000-run paper-scenario campaign", "<= 40 s", camp["error"], False))
         rows.append(_row("peak memory of a 1000-run campaign", "<= 1 GiB", "-", False))
     else:
         how = (
@@ -168,9 +168,9 @@ def evaluate_targets(res: dict[str, Any]) -> list[dict[str, Any]]:
         rows.append(
             _row(
                 f"1000-run paper-scenario campaign, {camp['workers']} worker processes",
-                "<= 60 s",
+                "<= 40 s",
                 f"{wall:.1f} s ({how}; with free cores ~{free:.0f} s, an estimate)",
-                wall <= 60,
+                wall <= 40,
             )
         )
         mem = camp["total_peak_rss_mib"]
