@@ -23,11 +23,11 @@ speed the processes allow. In lockstep each USBL output also waits for the drive
 parameter ``answer_inputs``; ``msg_docs/usbl_handled.md``), at most ``lockstep_timeout``, else it
 counts in ``late_pings``. That happens before the AHRS sample goes out: the controller then gets
 every step's inputs in one order, DVL, ping, AHRS, and on one clock, so a run is reproducible
-(``auv-homing rerun``). With
-``pipeline`` as well, the step [t_k, t_k + dt] integrates with the command of the previous sample
-while the controller computes the command of the sample at t_k, so the two processes work at the
-same time: one integration step (``sim.dt``) of command delay. The next step's messages wait for that
-command (the first step waits for its own), so the controller never holds two steps' inputs at once.
+(``auv-homing rerun``). With ``pipeline`` as well, the step [t_k, t_k + dt] integrates with the
+command of the previous sample while the controller computes the command of the sample at t_k, so
+the two processes work at the same time: one integration step (``sim.dt``) of command delay. The
+next step's messages wait for that command (the first step waits for its own), so the controller
+never holds two steps' inputs at once.
 
 Scenario. Parameter ``scenario`` (a name or a file) with the ``--set``-style overrides of
 ``scenario_set`` (``auv-homing sil`` passes its own ``--set`` items there).
