@@ -141,13 +141,10 @@ def _assert_identity(result: RerunResult, path: Path) -> None:
     assert result.clock.startswith("/clock")
     assert result.t_s.shape[0] == 2001 and result.skipped == 0 and result.extra == 0
     assert result.t_s.shape[0] + result.stalled + result.exit_zero == logged
-    scale = np.abs(result.logged).max(axis=0)
-    assert scale.min() > 0  # every axis was exercised
-    differs = np.any(np.abs(result.recomputed - result.logged) > 1e-9 * scale, axis=1)
     for axis in result.axes:
         assert axis.max_rel <= 1e-9, (axis, result.explanation)
-    assert not differs.any()
     assert not result.explanation
+    assert np.abs(result.logged).max(axis=0).min() > 0  # every axis was exercised
 
 
 def test_rerun_reproduces_a_lockstep_sil_run(lockstep_log: Path) -> None:
